@@ -1,0 +1,39 @@
+#pragma once
+// DICOM CT series (DCMTK).
+#include <cstdint>
+#include <filesystem>
+
+#include "core/io/volume.hpp"
+
+namespace colonflat {
+
+/// Reads the CT series in directory `dir` (searched recursively; non-DICOM files are skipped).
+/// Files are grouped by SeriesInstanceUID; with several series, the CT series with most slices is
+/// chosen and a warning added to Volume::warnings. Slices are ordered by their position along the
+/// slice normal (ImagePositionPatient · (row × column of ImageOrientationPatient)), never by file
+/// name or InstanceNumber. RescaleSlope/RescaleIntercept are applied per slice; signed and unsigned
+/// pixel data, 8 or 16 bits allocated, and DCMTK-decodable compressed transfer syntaxes are read.
+/// Throws InvalidInputError for: no DICOM files, no CT series (names the modality found),
+/// missing required tags, inconsistent rows/columns/spacing/orientation, duplicated slices
+/// (names the position), missing slices (names the gap), non-uniform spacing, gantry tilt,
+/// unreadable pixel data; and the memory guard of `limits` before allocating.
+Volume read_dicom_series(const std::filesystem::path& dir, const VolumeLimits& limits = {});
+
+struct DicomWriteOptions {
+  /// Store unsigned pixels with RescaleIntercept `unsigned_intercept` (the phantom's form);
+  /// otherwise signed pixels with intercept 0.
+  bool unsigned_pixels = true;
+  double unsigned_intercept = -1024.0;
+  /// If non-zero, file names are a pseudo-random permutation of the slice order (tests that
+  /// readers sort by geometry); 0 names files in slice order.
+  uint32_t shuffle_seed = 0;
+};
+
+/// Writes `volume` as a CT Image Storage series, one file per k-slice, into `dir` (created; must
+/// not hold another series). UIDs come from volume.metadata(), generated where empty. Voxel
+/// values that the unsigned form cannot hold are an InvalidInputError. The series appears
+/// complete or not at all (written to a temporary directory, then renamed). Throws IoError.
+void write_dicom_series(const Volume& volume, const std::filesystem::path& dir,
+                        const DicomWriteOptions& options = {});
+
+}  // namespace colonflat
