@@ -19,7 +19,7 @@ BUILD_PACKAGES=(
 RUNTIME_PACKAGES=(
   ca-certificates libgl1-mesa-dri libegl1 libgl1 libglx-mesa0
   libopenmesh1 libopenimageio2.4 libdcmtk17 libcpp-httplib0.11
-  libsqlite3-0 libcholmod3 zlib1g libssl3
+  libsqlite3-0 libcholmod3 zlib1g libssl3 libgomp1
 )
 WEB_TOOLS=(nodejs npm)
 

@@ -38,7 +38,8 @@ void write_atomically_via(const fs::path& path, const std::function<void(const f
     fsync_path(tmp, false);
     std::error_code ec;
     fs::rename(tmp, path, ec);
-    if (ec) throw IoError("cannot rename " + tmp.string() + " to " + path.string() + ": " + ec.message());
+    if (ec)
+      throw IoError("cannot rename " + tmp.string() + " to " + path.string() + ": " + ec.message());
     fsync_path(path.parent_path().empty() ? fs::path(".") : path.parent_path(), true);
   } catch (...) {
     std::error_code ignored;
@@ -66,12 +67,15 @@ void publish_directory(const fs::path& tmp_dir, const fs::path& target_dir) {
     fs::rename(tmp_dir, target_dir, ec);
     if (ec) {
       fs::rename(old, target_dir);
-      throw IoError("cannot rename " + tmp_dir.string() + " to " + target_dir.string() + ": " + ec.message());
+      throw IoError("cannot rename " + tmp_dir.string() + " to " + target_dir.string() + ": " +
+                    ec.message());
     }
     fs::remove_all(old, ec);
   } else {
     fs::rename(tmp_dir, target_dir, ec);
-    if (ec) throw IoError("cannot rename " + tmp_dir.string() + " to " + target_dir.string() + ": " + ec.message());
+    if (ec)
+      throw IoError("cannot rename " + tmp_dir.string() + " to " + target_dir.string() + ": " +
+                    ec.message());
   }
   fsync_path(target_dir.parent_path().empty() ? fs::path(".") : target_dir.parent_path(), true);
 }

@@ -13,10 +13,13 @@ namespace colonflat {
 /// slice normal (ImagePositionPatient · (row × column of ImageOrientationPatient)), never by file
 /// name or InstanceNumber. RescaleSlope/RescaleIntercept are applied per slice; signed and unsigned
 /// pixel data, 8 or 16 bits allocated, and DCMTK-decodable compressed transfer syntaxes are read.
+/// The result is always right-handed: direction = (row, column, row × column) of the orientation.
 /// Throws InvalidInputError for: no DICOM files, no CT series (names the modality found),
 /// missing required tags, inconsistent rows/columns/spacing/orientation, duplicated slices
 /// (names the position), missing slices (names the gap), non-uniform spacing, gantry tilt,
-/// unreadable pixel data; and the memory guard of `limits` before allocating.
+/// damaged or truncated DICOM files, unreadable pixel data; and the memory guard of `limits`
+/// before allocating. IoError if `dir` cannot be listed. Messages name the file and the tag.
+/// Thread-safe: concurrent calls on different directories are fine.
 Volume read_dicom_series(const std::filesystem::path& dir, const VolumeLimits& limits = {});
 
 struct DicomWriteOptions {
@@ -29,10 +32,16 @@ struct DicomWriteOptions {
   uint32_t shuffle_seed = 0;
 };
 
-/// Writes `volume` as a CT Image Storage series, one file per k-slice, into `dir` (created; must
-/// not hold another series). UIDs come from volume.metadata(), generated where empty. Voxel
-/// values that the unsigned form cannot hold are an InvalidInputError. The series appears
-/// complete or not at all (written to a temporary directory, then renamed). Throws IoError.
+/// Writes `volume` as a CT Image Storage series, one file per k-slice (explicit VR little endian,
+/// IM00001.dcm, ...), into `dir`. `dir` is created; if it exists it may hold only .dcm files (an
+/// earlier series), and is then replaced as a whole; anything else is an InvalidInputError, so a
+/// mistyped path never wipes a folder. UIDs come from volume.metadata(), generated where empty
+/// (a new SOPInstanceUID for every file); invalid UIDs, or a patient ID/name that DICOM cannot
+/// hold unchanged, are an InvalidInputError. Voxel values that the unsigned form cannot hold are
+/// an InvalidInputError, raised before anything is written. A left-handed volume (direction
+/// determinant −1) is stored with its slices along −normal; read back, it is the same image in
+/// the same place with k reversed. The series appears complete or not at all (written to a
+/// temporary sibling directory, flushed, then renamed). Throws IoError on write failures.
 void write_dicom_series(const Volume& volume, const std::filesystem::path& dir,
                         const DicomWriteOptions& options = {});
 

@@ -39,20 +39,23 @@ bool VolumeGeometry::approx_equal(const VolumeGeometry& other, double tolerance_
   return (spacing - other.spacing).cwiseAbs().maxCoeff() <= tolerance_mm;
 }
 
-void validate_geometry(const VolumeGeometry& g, const std::string& where, const VolumeLimits& limits) {
+void validate_geometry(const VolumeGeometry& g, const std::string& where,
+                       const VolumeLimits& limits) {
   static const char* axis[] = {"i", "j", "k"};
   for (int a = 0; a < 3; ++a) {
     if (g.dims[a] <= 0)
-      throw InvalidInputError(where + ": dimension " + axis[a] + " is " + std::to_string(g.dims[a]) +
-                              " (must be at least 1)");
+      throw InvalidInputError(where + ": dimension " + axis[a] + " is " +
+                              std::to_string(g.dims[a]) + " (must be at least 1)");
     if (g.dims[a] > limits.max_dim)
-      throw InvalidInputError(where + ": dimension " + axis[a] + " is " + std::to_string(g.dims[a]) +
-                              ", above the limit of " + std::to_string(limits.max_dim));
+      throw InvalidInputError(where + ": dimension " + axis[a] + " is " +
+                              std::to_string(g.dims[a]) + ", above the limit of " +
+                              std::to_string(limits.max_dim));
     const double s = g.spacing[a];
     if (!std::isfinite(s) || s < limits.min_spacing_mm || s > limits.max_spacing_mm)
-      throw InvalidInputError(where + ": voxel spacing along " + axis[a] + " is " + std::to_string(s) +
-                              " mm (must be between " + std::to_string(limits.min_spacing_mm) +
-                              " and " + std::to_string(limits.max_spacing_mm) + " mm)");
+      throw InvalidInputError(where + ": voxel spacing along " + axis[a] + " is " +
+                              std::to_string(s) + " mm (must be between " +
+                              std::to_string(limits.min_spacing_mm) + " and " +
+                              std::to_string(limits.max_spacing_mm) + " mm)");
   }
   if (g.voxel_count() > limits.max_voxels)
     throw InvalidInputError(where + ": " + std::to_string(g.voxel_count()) +
@@ -74,8 +77,9 @@ Volume::Volume(VolumeGeometry geometry, std::vector<int16_t> voxels, StudyMetada
   validate_geometry(geometry_, "volume");
   if (voxels_.size() != geometry_.voxel_count())
     throw InvalidInputError("volume: " + std::to_string(voxels_.size()) + " voxels given for a " +
-                            std::to_string(geometry_.dims[0]) + "x" + std::to_string(geometry_.dims[1]) +
-                            "x" + std::to_string(geometry_.dims[2]) + " grid");
+                            std::to_string(geometry_.dims[0]) + "x" +
+                            std::to_string(geometry_.dims[1]) + "x" +
+                            std::to_string(geometry_.dims[2]) + " grid");
 }
 
 bool Volume::contains(int64_t i, int64_t j, int64_t k) const {

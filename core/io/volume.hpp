@@ -15,9 +15,9 @@ namespace colonflat {
 /// origin + direction * diag(spacing) * (i, j, k)ᵀ, in LPS millimetres.
 /// i runs along an image row (DICOM column index), j down the rows, k across slices.
 struct VolumeGeometry {
-  std::array<int64_t, 3> dims{0, 0, 0};                      ///< voxels along i, j, k
-  Eigen::Vector3d spacing{1.0, 1.0, 1.0};                    ///< mm between voxel centres
-  Eigen::Vector3d origin{0.0, 0.0, 0.0};                     ///< LPS mm of voxel (0,0,0)
+  std::array<int64_t, 3> dims{0, 0, 0};                     ///< voxels along i, j, k
+  Eigen::Vector3d spacing{1.0, 1.0, 1.0};                   ///< mm between voxel centres
+  Eigen::Vector3d origin{0.0, 0.0, 0.0};                    ///< LPS mm of voxel (0,0,0)
   Eigen::Matrix3d direction = Eigen::Matrix3d::Identity();  ///< columns: unit LPS axes of i, j, k
 
   [[nodiscard]] uint64_t voxel_count() const;
@@ -31,8 +31,8 @@ struct VolumeGeometry {
 
 /// Guards applied before any voxel buffer is allocated.
 struct VolumeLimits {
-  int64_t max_dim = 4096;                 ///< per axis
-  uint64_t max_voxels = 1ull << 31;       ///< 2^31 voxels = 4 GiB of int16
+  int64_t max_dim = 4096;            ///< per axis
+  uint64_t max_voxels = 1ull << 31;  ///< 2^31 voxels = 4 GiB of int16
   double min_spacing_mm = 1e-3;
   double max_spacing_mm = 100.0;
 };
@@ -74,7 +74,9 @@ class Volume {
   [[nodiscard]] size_t linear_index(int64_t i, int64_t j, int64_t k) const {
     return static_cast<size_t>((k * geometry_.dims[1] + j) * geometry_.dims[0] + i);
   }
-  [[nodiscard]] int16_t at(int64_t i, int64_t j, int64_t k) const { return voxels_[linear_index(i, j, k)]; }
+  [[nodiscard]] int16_t at(int64_t i, int64_t j, int64_t k) const {
+    return voxels_[linear_index(i, j, k)];
+  }
   int16_t& at(int64_t i, int64_t j, int64_t k) { return voxels_[linear_index(i, j, k)]; }
   [[nodiscard]] bool contains(int64_t i, int64_t j, int64_t k) const;
 

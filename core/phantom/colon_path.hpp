@@ -1,0 +1,56 @@
+#pragma once
+// The phantom colon's central path: a smooth C2 curve through anatomical control
+// points, sampled uniformly in arc length with a rotation-minimising frame.
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+namespace colonflat::phantom {
+
+/// A control point of the path in phantom-local mm (x left, y posterior, z superior) with the
+/// lumen radius there and, optionally, the name of the landmark it marks.
+struct PathControlPoint {
+  Eigen::Vector3d position;
+  double radius_mm;
+  std::string landmark;
+};
+
+/// One arc-length sample of the path.
+struct PathSample {
+  double s;                                           ///< arc length from the rectum end, mm
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();    ///< phantom-local mm
+  Eigen::Vector3d tangent = Eigen::Vector3d::Zero();  ///< unit, towards the cecum
+  Eigen::Vector3d normal =
+      Eigen::Vector3d::Zero();  ///< unit, rotation-minimising (parallel transported)
+  Eigen::Vector3d binormal = Eigen::Vector3d::Zero();  ///< tangent × normal
+  double radius_mm = 0;                                ///< nominal lumen radius (without folds)
+};
+
+class ColonPath {
+ public:
+  /// Builds a clamped uniform cubic B-spline on `controls` (≥ 4) and samples it every
+  /// `step_mm` of arc length. Radii follow the same spline.
+  ColonPath(const std::vector<PathControlPoint>& controls, double step_mm);
+
+  [[nodiscard]] double length() const { return length_; }
+  [[nodiscard]] double step() const { return step_; }
+  [[nodiscard]] const std::vector<PathSample>& samples() const { return samples_; }
+  /// Sample interpolated at arc length s (clamped to [0, length]); frame re-orthonormalised.
+  [[nodiscard]] PathSample at(double s) const;
+  /// Arc length of the path point nearest to each named control point.
+  [[nodiscard]] double landmark(const std::string& name) const;
+  /// Smallest radius of curvature along the path (mm); the tube must stay thinner than it.
+  [[nodiscard]] double min_curvature_radius() const;
+
+ private:
+  std::vector<PathSample> samples_;
+  std::vector<std::pair<std::string, double>> landmarks_;
+  double length_ = 0.0;
+  double step_ = 1.0;
+};
+
+/// The anatomical path of the phantom colon (rectum → sigmoid → descending → splenic flexure →
+/// transverse → hepatic flexure → ascending → cecum) in phantom-local mm.
+std::vector<PathControlPoint> anatomical_colon_controls();
+
+}  // namespace colonflat::phantom

@@ -1,0 +1,15 @@
+#!/usr/bin/env bash
+# Configures and builds one configuration: scripts/build.sh [release|asan]
+#   release -> build/       (Release, what the demo and benchmarks run)
+#   asan    -> build-asan/  (AddressSanitizer + UndefinedBehaviorSanitizer, unit tests only)
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+config=${1:-release}
+jobs=${COLONFLAT_JOBS:-$(nproc)}
+case "$config" in
+  release) dir=build; flags=(-DCMAKE_BUILD_TYPE=Release) ;;
+  asan) dir=build-asan; flags=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DCOLONFLAT_SANITIZE=ON) ;;
+  *) echo "usage: scripts/build.sh [release|asan]" >&2; exit 2 ;;
+esac
+cmake -S . -B "$dir" -G Ninja "${flags[@]}" >/dev/null
+cmake --build "$dir" -j "$jobs"

@@ -1,0 +1,12 @@
+#!/usr/bin/env bash
+# The main job on the built-in phantom study: installs dependencies, builds, generates the
+# phantom CT colonography study and loads it back (NIfTI and DICOM), printing a summary.
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+./scripts/install-deps.sh
+./scripts/build.sh release
+study=${COLONFLAT_DEMO_DIR:-build/demo/phantom}
+./build/colonflat phantom --out "$study" --size "${COLONFLAT_DEMO_SIZE:-small}"
+./build/colonflat info "$study/ct.nii.gz"
+./build/colonflat info "$study/dicom"
+echo "demo study: $study (truth in $study/truth.json)"

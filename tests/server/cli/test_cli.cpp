@@ -1,0 +1,91 @@
+// The command line as a user meets it: real process, real files, exit codes and messages.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "core/io/nifti.hpp"
+#include "tests/support/phantom_cache.hpp"
+#include "tests/support/run_command.hpp"
+#include "tests/support/temp_dir.hpp"
+#include "tests/support/volumes.hpp"
+
+namespace colonflat {
+namespace {
+using testing::run_colonflat;
+using testing::TempDir;
+namespace fs = std::filesystem;
+
+void expect_failure(const testing::CommandResult& r, int code, const std::string& needle) {
+  EXPECT_EQ(r.exit_code, code) << r.output;
+  EXPECT_NE(r.output.find(needle), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("internal error"), std::string::npos) << r.output;
+}
+
+TEST(Cli, NoSubcommandPrintsUsageAndFails) {
+  const auto r = run_colonflat("");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("subcommand"), std::string::npos) << r.output;
+}
+
+TEST(Cli, PhantomWritesAllArtifacts) {
+  TempDir dir;
+  const auto r = run_colonflat("phantom --out '" + (dir / "p").string() +
+                               "' --size small --seed 3 --strands 2");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const char* f : {"ct.nii.gz", "labels.nii.gz", "truth.json", "dicom"})
+    EXPECT_TRUE(fs::exists(dir / "p" / f)) << f;
+  EXPECT_NE(r.output.find("2 strands"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("phantom: anatomy"), std::string::npos)
+      << "progress is shown: " << r.output;
+  // Nothing temporary is left next to the outputs.
+  for (const auto& e : fs::directory_iterator(dir / "p"))
+    EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos) << e.path();
+}
+
+TEST(Cli, PhantomRejectsBadOptions) {
+  TempDir dir;
+  EXPECT_NE(run_colonflat("phantom --out '" + dir.path().string() + "' --size huge").exit_code, 0);
+  EXPECT_NE(run_colonflat("phantom --out '" + dir.path().string() + "' --strands 99").exit_code, 0);
+  EXPECT_NE(run_colonflat("phantom --size small").exit_code, 0);  // --out is required
+}
+
+TEST(Cli, InfoSummarisesNiftiAndDicomAlike) {
+  const fs::path dir = testing::small_phantom_dir();
+  const auto nifti = run_colonflat("info --json '" + (dir / "ct.nii.gz").string() + "'");
+  const auto dicom = run_colonflat("info --json '" + (dir / "dicom").string() + "'");
+  ASSERT_EQ(nifti.exit_code, 0) << nifti.output;
+  ASSERT_EQ(dicom.exit_code, 0) << dicom.output;
+  const auto a = nlohmann::json::parse(nifti.output), b = nlohmann::json::parse(dicom.output);
+  EXPECT_EQ(a["dims"], b["dims"]);
+  EXPECT_EQ(a["hu"], b["hu"]);
+  for (const char* key : {"origin_lps", "far_corner_lps"})
+    for (int n = 0; n < 3; ++n)
+      EXPECT_NEAR(a[key][n].get<double>(), b[key][n].get<double>(), 1e-3) << key;
+  EXPECT_EQ(a["format"], "nifti");
+  EXPECT_EQ(b["format"], "dicom");
+  // No patient identifiers in output that ends up in logs.
+  EXPECT_EQ(dicom.output.find("PHANTOM-1"), std::string::npos);
+  EXPECT_EQ(dicom.output.find("PHANTOM^COLON"), std::string::npos);
+}
+
+TEST(Cli, InfoOnBadInputsExitsNonZeroWithTheReason) {
+  TempDir dir;
+  expect_failure(run_colonflat("info '" + (dir / "missing.nii").string() + "'"), 2, "no such file");
+  std::ofstream(dir / "garbage.nii") << std::string(400, 'x');
+  expect_failure(run_colonflat("info '" + (dir / "garbage.nii").string() + "'"), 2,
+                 "not a NIfTI-1 file");
+  std::ofstream(dir / "notes.txt") << "hello";
+  expect_failure(run_colonflat("info '" + (dir / "notes.txt").string() + "'"), 2,
+                 "unknown volume format");
+  write_nifti(testing::make_test_volume(40, 40, 40), dir / "v.nii.gz");
+  const auto size = fs::file_size(dir / "v.nii.gz");
+  fs::resize_file(dir / "v.nii.gz", size / 2);
+  const auto truncated = run_colonflat("info '" + (dir / "v.nii.gz").string() + "'");
+  EXPECT_EQ(truncated.exit_code, 2) << truncated.output;
+  fs::create_directories(dir / "empty");
+  expect_failure(run_colonflat("info '" + (dir / "empty").string() + "'"), 2, "no DICOM files");
+}
+
+}  // namespace
+}  // namespace colonflat
