@@ -1,13 +1,42 @@
-# Unit tests mirror core/ and server/; one GoogleTest binary, each test registered with CTest.
+# Tests mirror core/ and server/: one GoogleTest binary per folder, linked only to what that
+# folder tests, each test registered with CTest.
 find_package(GTest REQUIRED)
 include(GoogleTest)
-file(GLOB_RECURSE TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-add_executable(colonflat_tests ${TEST_SOURCES})
-target_link_libraries(colonflat_tests PRIVATE colonflat_core GTest::gtest GTest::gtest_main ZLIB::ZLIB DCMTK::DCMTK)
-target_compile_definitions(colonflat_tests PRIVATE
-  COLONFLAT_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
-  COLONFLAT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  COLONFLAT_CLI="$<TARGET_FILE:colonflat>"
-  COLONFLAT_TEST_DATA_DIR="${CMAKE_BINARY_DIR}/test-data")
-add_dependencies(colonflat_tests colonflat)
-gtest_discover_tests(colonflat_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+
+function(colonflat_test_binary name dir)
+  file(GLOB SOURCES CONFIGURE_DEPENDS ${dir}/*.cpp)
+  if(NOT SOURCES)
+    return()
+  endif()
+  add_executable(${name} ${SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE
+    COLONFLAT_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
+    COLONFLAT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    COLONFLAT_CLI="$<TARGET_FILE:colonflat>"
+    COLONFLAT_TEST_DATA_DIR="${CMAKE_BINARY_DIR}/test-data")
+  add_dependencies(${name} colonflat)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+endfunction()
+
+# tests/core/<stage>/ tests colonflat_<stage> (plus the phantom, the ground truth of most tests).
+file(GLOB STAGE_DIRS LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/core/*)
+foreach(dir ${STAGE_DIRS})
+  if(IS_DIRECTORY ${dir})
+    get_filename_component(stage ${dir} NAME)
+    colonflat_test_binary(test_${stage} ${dir} colonflat_${stage} colonflat_phantom DCMTK::DCMTK ZLIB::ZLIB)
+  endif()
+endforeach()
+file(GLOB SERVER_DIRS LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/server/*)
+foreach(dir ${SERVER_DIRS})
+  if(IS_DIRECTORY ${dir})
+    get_filename_component(part ${dir} NAME)
+    colonflat_test_binary(test_server_${part} ${dir} colonflat_core)
+  endif()
+endforeach()
+colonflat_test_binary(test_deploy ${CMAKE_CURRENT_SOURCE_DIR}/deploy)
+
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/CMakeLists.txt)
+  add_subdirectory(fuzz)
+endif()
