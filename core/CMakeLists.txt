@@ -3,6 +3,13 @@
 function(colonflat_stage name)
   cmake_parse_arguments(STAGE "" "" "PUBLIC;PRIVATE" ${ARGN})
   file(GLOB STAGE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}/*.cpp)
+  if(NOT STAGE_SOURCES)  # a stage still made of headers only
+    add_library(colonflat_${name} INTERFACE)
+    target_include_directories(colonflat_${name} INTERFACE ${PROJECT_SOURCE_DIR})
+    target_link_libraries(colonflat_${name} INTERFACE ${STAGE_PUBLIC})
+    set_property(GLOBAL APPEND PROPERTY COLONFLAT_STAGES colonflat_${name})
+    return()
+  endif()
   add_library(colonflat_${name} STATIC ${STAGE_SOURCES})
   target_include_directories(colonflat_${name} PUBLIC ${PROJECT_SOURCE_DIR})
   target_link_libraries(colonflat_${name} PUBLIC ${STAGE_PUBLIC} PRIVATE ${STAGE_PRIVATE})

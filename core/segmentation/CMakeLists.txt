@@ -1,0 +1,1 @@
+colonflat_stage(segmentation PUBLIC colonflat_io PRIVATE OpenMP::OpenMP_CXX)
