@@ -68,13 +68,13 @@ void validate_geometry(const VolumeGeometry& g, const std::string& where,
 
 Volume::Volume(VolumeGeometry geometry, int16_t fill, StudyMetadata metadata)
     : geometry_(std::move(geometry)), metadata_(std::move(metadata)) {
-  validate_geometry(geometry_, "volume");
+  validate_geometry(geometry_, "volume", VolumeLimits::unbounded());
   voxels_.assign(geometry_.voxel_count(), fill);
 }
 
 Volume::Volume(VolumeGeometry geometry, std::vector<int16_t> voxels, StudyMetadata metadata)
     : geometry_(std::move(geometry)), voxels_(std::move(voxels)), metadata_(std::move(metadata)) {
-  validate_geometry(geometry_, "volume");
+  validate_geometry(geometry_, "volume", VolumeLimits::unbounded());
   if (voxels_.size() != geometry_.voxel_count())
     throw InvalidInputError("volume: " + std::to_string(voxels_.size()) + " voxels given for a " +
                             std::to_string(geometry_.dims[0]) + "x" +

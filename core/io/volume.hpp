@@ -5,6 +5,7 @@
 #include <Eigen/Geometry>
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <span>
 #include <string>
 #include <vector>
@@ -35,6 +36,11 @@ struct VolumeLimits {
   uint64_t max_voxels = 1ull << 31;  ///< 2^31 voxels = 4 GiB of int16
   double min_spacing_mm = 1e-3;
   double max_spacing_mm = 100.0;
+  /// Only structural checks (positive sizes, finite values); size limits are the readers' job.
+  static VolumeLimits unbounded() {
+    return {std::numeric_limits<int64_t>::max(), std::numeric_limits<uint64_t>::max(),
+            std::numeric_limits<double>::min(), std::numeric_limits<double>::max()};
+  }
 };
 
 /// Throws InvalidInputError naming `where` if the dims or spacing are zero, negative,
