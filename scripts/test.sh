@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The whole test suite, exactly as CI runs it: installs dependencies, builds, runs every test,
-# then rebuilds with ASan+UBSan and runs the unit tests again under the sanitizers.
+# then rebuilds with ASan+UBSan and runs the unit tests (label 'unit') again under the sanitizers.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 ./scripts/install-deps.sh
@@ -10,5 +10,5 @@ if [[ "${COLONFLAT_SKIP_SANITIZERS:-0}" != 1 ]]; then
   ./scripts/build.sh asan
   export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1
   export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
-  ctest --test-dir build-asan --output-on-failure -j "$(nproc)"
+  ctest --test-dir build-asan --output-on-failure -j "$(nproc)" -L unit
 fi

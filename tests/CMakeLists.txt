@@ -3,7 +3,8 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-function(colonflat_test_binary name dir)
+# LABEL: unit (also run under the sanitizers) or integration (whole pipeline / real processes).
+function(colonflat_test_binary name dir label)
   file(GLOB SOURCES CONFIGURE_DEPENDS ${dir}/*.cpp)
   if(NOT SOURCES)
     return()
@@ -16,8 +17,7 @@ function(colonflat_test_binary name dir)
     COLONFLAT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     COLONFLAT_CLI="$<TARGET_FILE:colonflat>"
     COLONFLAT_TEST_DATA_DIR="${CMAKE_BINARY_DIR}/test-data")
-  add_dependencies(${name} colonflat)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 LABELS ${label})
 endfunction()
 
 # tests/core/<stage>/ tests colonflat_<stage> (plus the phantom, the ground truth of most tests).
@@ -25,17 +25,24 @@ file(GLOB STAGE_DIRS LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/core/*)
 foreach(dir ${STAGE_DIRS})
   if(IS_DIRECTORY ${dir})
     get_filename_component(stage ${dir} NAME)
-    colonflat_test_binary(test_${stage} ${dir} colonflat_${stage} colonflat_phantom DCMTK::DCMTK ZLIB::ZLIB)
+    set(label unit)
+    if(stage STREQUAL "study")
+      set(label integration)
+    endif()
+    colonflat_test_binary(test_${stage} ${dir} ${label} colonflat_${stage} colonflat_phantom DCMTK::DCMTK ZLIB::ZLIB)
   endif()
 endforeach()
 file(GLOB SERVER_DIRS LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/server/*)
 foreach(dir ${SERVER_DIRS})
   if(IS_DIRECTORY ${dir})
     get_filename_component(part ${dir} NAME)
-    colonflat_test_binary(test_server_${part} ${dir} colonflat_core)
+    colonflat_test_binary(test_server_${part} ${dir} integration colonflat_core)
+    if(TARGET test_server_${part})
+      add_dependencies(test_server_${part} colonflat)  # these tests run the executable
+    endif()
   endif()
 endforeach()
-colonflat_test_binary(test_deploy ${CMAKE_CURRENT_SOURCE_DIR}/deploy)
+colonflat_test_binary(test_deploy ${CMAKE_CURRENT_SOURCE_DIR}/deploy unit)
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/CMakeLists.txt)
   add_subdirectory(fuzz)

@@ -696,7 +696,5 @@ TEST(DicomBadInput, RandomCorruptionNeverCrashes) {
   }
 }
 
-// ---------------------------------------------------------------- speed (run by name)
-
 }  // namespace
 }  // namespace colonflat
