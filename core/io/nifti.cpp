@@ -323,6 +323,12 @@ std::vector<int16_t> read_voxels(ByteReader& in, const Nifti1Header& h, bool swa
   const double slope = scaled ? h.scl_slope : 1.0;
   const double inter = scaled && std::isfinite(h.scl_inter) ? h.scl_inter : 0.0;
   std::vector<int16_t> voxels(count);
+  if (h.datatype == 4 && slope == 1.0 && inter == 0.0) {  // HU stored as is: no conversion needed
+    if (in.read(voxels.data(), data_bytes) != data_bytes) throw in.truncated("the voxel data");
+    if (swapped)
+      for (int16_t& v : voxels) swap_bytes(v);
+    return voxels;
+  }
   const size_t chunk_voxels = size_t{1} << 20;
   std::vector<unsigned char> chunk(chunk_voxels * type.bytes);
   for (uint64_t done = 0; done < count;) {
