@@ -2,6 +2,7 @@
 #include <iomanip>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "core/io/volume_io.hpp"
 #include "server/cli/commands.hpp"
@@ -43,6 +44,13 @@ nlohmann::json summary(const Volume& v, VolumeFormat format) {
           {"warnings", v.warnings}};
 }
 
+std::string format_vector(const nlohmann::json& v) {
+  std::ostringstream out;
+  out << std::fixed << std::setprecision(3) << "(" << v[0].get<double>() << ", "
+      << v[1].get<double>() << ", " << v[2].get<double>() << ")";
+  return out.str();
+}
+
 }  // namespace
 
 Command add_info_command(CLI::App& app) {
@@ -66,9 +74,9 @@ Command add_info_command(CLI::App& app) {
               << s["format"].get<std::string>() << ")\n"
               << "  grid      " << s["dims"][0] << " x " << s["dims"][1] << " x " << s["dims"][2]
               << " voxels\n"
-              << "  spacing   " << s["spacing_mm"].dump() << " mm\n"
-              << "  origin    " << s["origin_lps"].dump() << " (LPS mm)\n"
-              << "  far corner " << s["far_corner_lps"].dump() << " (LPS mm)\n"
+              << "  spacing   " << format_vector(s["spacing_mm"]) << " mm\n"
+              << "  origin    " << format_vector(s["origin_lps"]) << " (LPS mm)\n"
+              << "  far corner " << format_vector(s["far_corner_lps"]) << " (LPS mm)\n"
               << "  HU        min " << s["hu"]["min"] << ", max " << s["hu"]["max"] << ", mean "
               << s["hu"]["mean"].get<double>() << "\n"
               << "  air (< -800 HU) " << 100.0 * s["air_fraction"].get<double>()
