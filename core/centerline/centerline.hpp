@@ -3,19 +3,27 @@
 // end following the maximum distance from the wall, sampled uniformly with the local radius.
 //
 // Per segment (voxels whose label is the segment id, on the segment's bounding box):
-//  1. DFB: exact Euclidean distance transform (Felzenszwalb–Huttenlocher, anisotropic spacing)
-//     to the nearest non-segment voxel, less half a voxel (the boundary lies between centres).
-//  2. Ends: double sweep of geodesic distance over the 26-neighbourhood of the largest
-//     connected piece (farthest voxel from an arbitrary one, then farthest from that).
-//  3. Voxel path: Dijkstra between the ends, a step costing length · (DFBmax / DFB)².
-//  4. End bulbs: the path's ends lie on the wall; the stretch that climbs the DFB from there
-//     (faster than 0.5 mm per mm) is cut, so the curve ends at the centre of the end's largest
-//     inscribed ball: the centre of a closed (hemispherical) end cap, or the axis one radius in
-//     from a flat end.
-//  5. Least-squares cubic B-spline, knots every ~12 mm, resampled uniformly by arc length; where
-//     a sample comes closer to the wall than a quarter of the voxel path's DFB there, the knots
-//     around it are split and the fit repeated, so the curve stays inside the lumen.
-//  6. Radius at each sample: the trilinear DFB there (folds and strands narrow it locally).
+//  1. DFB, the distance from the boundary, by exact Euclidean distance transforms
+//     (Felzenszwalb–Huttenlocher, anisotropic spacing): to the nearest voxel centre outside the
+//     segment ("open"), and the same for the segment closed by a 5 mm ball ("closed"): the tube
+//     with everything thinner than 10 mm that juts into it (strands, haustral folds, polyps up
+//     to ~1 cm) filled in, whose axis is the centerline.
+//  2. Ends: double sweep of geodesic distance over the 26-neighbourhood of the segment's
+//     largest connected piece (farthest voxel from an arbitrary one, then farthest from that).
+//  3. Voxel path: Dijkstra between the ends over the segment's own voxels, a step costing
+//     length · (DFBmax / DFB)² with the closed DFB (searched on the lumen's core first).
+//  4. End bulbs: the ends lie on the wall; the stretch of path that climbs the DFB from there is
+//     cut, so the curve ends at the centre of the end's largest inscribed ball: the centre of a
+//     closed (hemispherical) end cap, as the rectum's and the cecum's, or the axis one radius
+//     in from a flat end.
+//  5. Least-squares cubic B-spline, knots every ~12 mm, resampled uniformly by arc length.
+//     Where a sample falls outside the segment or closer to its wall than a quarter of the
+//     voxel path's open DFB there, the knots around it are split and the fit repeated (up to 8
+//     times): the curve stays inside the segment, going round a strand or a polyp, not through.
+//  6. Radius at each sample: the closed DFB there (trilinear): the local radius of the lumen,
+//     not dented by folds, strands and polyps.
+// Limitation: the closing also bridges two loops of one segment whose walls are thinner than
+// 10 mm together; the path cannot cross there, but its centring and radius suffer locally.
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -48,7 +56,8 @@ class Centerline {
   /// Arc length of the sample nearest to `p` and its distance.
   [[nodiscard]] std::pair<double, double> nearest(const Eigen::Vector3d& p) const;
 
-  [[nodiscard]] nlohmann::json to_json() const;  ///< {points_lps, radius_mm, arclength_mm, length_mm}
+  /// {points_lps: [[x, y, z], ...], radius_mm: [...], arclength_mm: [...], length_mm}
+  [[nodiscard]] nlohmann::json to_json() const;
   /// Reads to_json()'s document (arclength_mm and length_mm are optional and derived from the
   /// points). Throws InvalidInputError if it is malformed or its arc lengths disagree.
   static Centerline from_json(const nlohmann::json& json);
@@ -79,7 +88,8 @@ struct CenterlineOptions {
 /// Throws InvalidInputError if the labels do not match the geometry, an id is not in 1..255, is
 /// repeated or has no voxel, a segment is too small for a path (fewer than 3 voxels along it),
 /// or the options are not finite and positive.
-std::vector<Centerline> extract_centerlines(const LabelVolume& lumen, const std::vector<int>& segment_ids,
+std::vector<Centerline> extract_centerlines(const LabelVolume& lumen,
+                                            const std::vector<int>& segment_ids,
                                             const CenterlineOptions& options = {},
                                             const ProgressFn& progress = {});
 
