@@ -22,9 +22,16 @@ RUNTIME_PACKAGES=(
   libsqlite3-0 libcholmod3 zlib1g libssl3 libgomp1
 )
 WEB_TOOLS=(nodejs npm)
+# Peers that benchmarks compare against (bench/*.py, bench/*.sh): installed with --bench only.
+BENCH_PACKAGES=(python3-vtk9 python3-numpy time)
 
 mode=build
-[[ "${1:-}" == "--runtime" ]] && mode=runtime
+case "${1:-}" in
+  --runtime) mode=runtime ;;
+  --bench) mode=bench ;;
+  "") ;;
+  *) echo "usage: scripts/install-deps.sh [--runtime|--bench]" >&2; exit 2 ;;
+esac
 
 missing() {
   local p
@@ -50,6 +57,7 @@ if [[ $mode == runtime ]]; then
 fi
 
 install_packages "${BUILD_PACKAGES[@]}"
+[[ $mode == bench ]] && install_packages "${BENCH_PACKAGES[@]}"
 # Node.js may come from elsewhere (e.g. a preinstalled nodesource build); only install Debian's if absent.
 if ! command -v npm >/dev/null 2>&1; then install_packages "${WEB_TOOLS[@]}"; fi
 
