@@ -180,6 +180,8 @@ class PhantomBuilder {
     return geometry_.index_to_lps(Vector3d(double(i), double(j), double(k))) - kLocalToLps;
   }
   [[nodiscard]] Voxel colon_voxel(const Vector3d& p, size_t nearest, Label background) const;
+  /// Fraction of the voxel centred at `p` that the strand covers.
+  [[nodiscard]] double strand_coverage(const Strand& st, const Vector3d& p) const;
   void rasterize_slice(int64_t k, Label* labels, float* hu) const;
   void blur(std::vector<float>& hu, const ProgressFn& progress) const;
   [[nodiscard]] PhantomTruth truth(const std::vector<uint8_t>& labels) const;
@@ -434,17 +436,41 @@ PhantomBuilder::Voxel PhantomBuilder::colon_voxel(const Vector3d& p, size_t near
     }
     if (inside) return {kPolyp, float(tissue_hu(kPolyp))};
   }
+  const Voxel lumen = (pool_at(s) && p.y() > pool_at(s)->level_y)
+                          ? Voxel{kTaggedFluid, float(pool_at(s)->hu)}
+                          : Voxel{kColonAir, float(tissue_hu(kColonAir))};
   for (const Strand& st : strands_) {
     if (std::abs(st.s - s) > 40) continue;
-    const Vector3d q = p - st.center;
-    const double t = q.dot(st.direction);
-    if (std::abs(t) < st.half_length &&
-        (q - t * st.direction).squaredNorm() < st.radius * st.radius)
-      return {kStrand, float(tissue_hu(kStrand))};
+    // Strands are thin (2-3 voxels across in the small phantom): point sampling would lose
+    // their cross-section, so they get their true partial volume from their coverage.
+    const double coverage = strand_coverage(st, p);
+    if (coverage <= 0.0) continue;
+    const float hu = float(coverage * tissue_hu(kStrand) + (1.0 - coverage) * lumen.hu);
+    return {coverage >= 0.5 ? kStrand : lumen.label, hu};
   }
-  if (const Pool* pool = pool_at(s); pool && p.y() > pool->level_y)
-    return {kTaggedFluid, float(pool->hu)};
-  return {kColonAir, float(tissue_hu(kColonAir))};
+  return lumen;
+}
+
+double PhantomBuilder::strand_coverage(const Strand& st, const Vector3d& p) const {
+  const Vector3d& h = geometry_.spacing;
+  const Vector3d q = p - st.center;
+  const double t = q.dot(st.direction);
+  const double reach = st.radius + 0.5 * h.norm();
+  if (std::abs(t) > st.half_length + reach || (q - t * st.direction).squaredNorm() > reach * reach)
+    return 0.0;
+  constexpr int kSub = 4;  // 4x4x4 sub-samples per voxel
+  int inside = 0;
+  for (int a = 0; a < kSub; ++a)
+    for (int b = 0; b < kSub; ++b)
+      for (int c = 0; c < kSub; ++c) {
+        const Vector3d offset((a + 0.5) / kSub - 0.5, (b + 0.5) / kSub - 0.5,
+                              (c + 0.5) / kSub - 0.5);
+        const Vector3d r = q + geometry_.direction * h.cwiseProduct(offset);
+        const double tr = r.dot(st.direction);
+        inside += std::abs(tr) < st.half_length &&
+                  (r - tr * st.direction).squaredNorm() < st.radius * st.radius;
+      }
+  return double(inside) / (kSub * kSub * kSub);
 }
 
 void PhantomBuilder::rasterize_slice(int64_t k, Label* labels, float* hu) const {

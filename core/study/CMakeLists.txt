@@ -1,0 +1,1 @@
+colonflat_stage(study PUBLIC colonflat_segmentation colonflat_centerline colonflat_topology)
