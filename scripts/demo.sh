@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The main job on the built-in phantom study: installs dependencies, builds, generates the
-# phantom CT colonography study and loads it back (NIfTI and DICOM), printing a summary.
+# phantom CT colonography study, loads it back (NIfTI and DICOM) and runs the per-study
+# precompute on it (segmentation, centerline, surface, handle removal), printing summaries.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 ./scripts/install-deps.sh
@@ -9,4 +10,5 @@ study=${COLONFLAT_DEMO_DIR:-build/demo/phantom}
 ./build/colonflat phantom --out "$study" --size "${COLONFLAT_DEMO_SIZE:-small}"
 ./build/colonflat info "$study/ct.nii.gz"
 ./build/colonflat info "$study/dicom"
-echo "demo study: $study (truth in $study/truth.json)"
+./build/colonflat flatten "$study/dicom" --out "$study-study"
+echo "demo phantom: $study (truth in $study/truth.json); precomputed study: $study-study"
