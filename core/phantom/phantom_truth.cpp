@@ -3,42 +3,18 @@
 #include <fstream>
 
 #include "core/common/errors.hpp"
+#include "core/io/geometry_json.hpp"
 
 namespace colonflat::phantom {
 using nlohmann::json;
 
 namespace {
 
-json vec(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); }
-
-Eigen::Vector3d vec(const json& j) {
-  if (!j.is_array() || j.size() != 3) throw InvalidInputError("truth.json: expected a 3-vector");
-  return {j[0].get<double>(), j[1].get<double>(), j[2].get<double>()};
-}
-
 PolypKind polyp_kind(const std::string& s) {
   if (s == "sessile") return PolypKind::kSessile;
   if (s == "pedunculated") return PolypKind::kPedunculated;
   if (s == "flat") return PolypKind::kFlat;
   throw InvalidInputError("truth.json: unknown polyp kind " + s);
-}
-
-json geometry_json(const VolumeGeometry& g) {
-  json direction = json::array();
-  for (int c = 0; c < 3; ++c) direction.push_back(vec(Eigen::Vector3d(g.direction.col(c))));
-  return {{"dims", g.dims},
-          {"spacing_mm", vec(g.spacing)},
-          {"origin_lps", vec(g.origin)},
-          {"direction_columns", direction}};
-}
-
-VolumeGeometry geometry_from(const json& j) {
-  VolumeGeometry g;
-  g.dims = j.at("dims").get<std::array<int64_t, 3>>();
-  g.spacing = vec(j.at("spacing_mm"));
-  g.origin = vec(j.at("origin_lps"));
-  for (int c = 0; c < 3; ++c) g.direction.col(c) = vec(j.at("direction_columns").at(c));
-  return g;
 }
 
 }  // namespace
@@ -58,7 +34,7 @@ std::string to_string(PolypKind kind) {
 json to_json(const PhantomTruth& t) {
   json centerline_points = json::array(), radii = json::array(), arclengths = json::array();
   for (const auto& c : t.centerline) {
-    centerline_points.push_back(vec(c.point_lps));
+    centerline_points.push_back(point_json(c.point_lps));
     radii.push_back(c.radius_mm);
     arclengths.push_back(c.arclength_mm);
   }
@@ -74,9 +50,9 @@ json to_json(const PhantomTruth& t) {
                       {"kind", to_string(p.kind)},
                       {"diameter_mm", 2 * p.radius_mm},
                       {"radius_mm", p.radius_mm},
-                      {"center_lps", vec(p.center_lps)},
-                      {"base_lps", vec(p.base_lps)},
-                      {"normal_lps", vec(p.normal_lps)},
+                      {"center_lps", point_json(p.center_lps)},
+                      {"base_lps", point_json(p.base_lps)},
+                      {"normal_lps", point_json(p.normal_lps)},
                       {"arclength_mm", p.arclength_mm},
                       {"angle_deg", p.angle_deg},
                       {"behind_fold", p.behind_fold},
@@ -84,8 +60,8 @@ json to_json(const PhantomTruth& t) {
   json strands = json::array();
   for (const auto& s : t.strands)
     strands.push_back({{"id", s.id},
-                       {"center_lps", vec(s.center_lps)},
-                       {"direction_lps", vec(s.direction_lps)},
+                       {"center_lps", point_json(s.center_lps)},
+                       {"direction_lps", point_json(s.direction_lps)},
                        {"radius_mm", s.radius_mm},
                        {"length_mm", s.length_mm},
                        {"circumference_mm", s.circumference_mm},
@@ -104,7 +80,7 @@ json to_json(const PhantomTruth& t) {
   json pockets = json::array();
   for (const auto& g : t.gas_pockets)
     pockets.push_back(
-        {{"organ", g.organ}, {"center_lps", vec(g.center_lps)}, {"radius_mm", g.radius_mm}});
+        {{"organ", g.organ}, {"center_lps", point_json(g.center_lps)}, {"radius_mm", g.radius_mm}});
   return {
       {"format", "colonflat-phantom-truth/1"},
       {"frame",
@@ -117,8 +93,8 @@ json to_json(const PhantomTruth& t) {
         {"wall_thickness_mm", t.wall_thickness_mm},
         {"lumen_volume_mm3", t.lumen_volume_mm3},
         {"fluid_volume_mm3", t.fluid_volume_mm3},
-        {"rectum_end_lps", vec(t.centerline.front().point_lps)},
-        {"cecum_end_lps", vec(t.centerline.back().point_lps)},
+        {"rectum_end_lps", point_json(t.centerline.front().point_lps)},
+        {"cecum_end_lps", point_json(t.centerline.back().point_lps)},
         {"landmarks_mm", landmarks},
         {"segments", segments},
         {"centerline",
@@ -139,7 +115,7 @@ PhantomTruth truth_from_json(const json& j) {
     PhantomTruth t;
     t.size = j.at("size").get<std::string>();
     t.seed = j.at("seed").get<uint32_t>();
-    t.geometry = geometry_from(j.at("volume"));
+    t.geometry = geometry_from_json(j.at("volume"));
     const json& colon = j.at("colon");
     t.colon_length_mm = colon.at("length_mm").get<double>();
     t.wall_thickness_mm = colon.at("wall_thickness_mm").get<double>();
@@ -151,23 +127,25 @@ PhantomTruth truth_from_json(const json& j) {
       t.segments.push_back({s.at("start_mm"), s.at("end_mm")});
     const json& cl = colon.at("centerline");
     for (size_t i = 0; i < cl.at("points_lps").size(); ++i)
-      t.centerline.push_back({vec(cl["points_lps"][i]), cl.at("radius_mm").at(i).get<double>(),
+      t.centerline.push_back({point_from_json(cl["points_lps"][i]),
+                              cl.at("radius_mm").at(i).get<double>(),
                               cl.at("arclength_mm").at(i).get<double>()});
     for (const auto& p : j.at("polyps"))
       t.polyps.push_back({p.at("id"), polyp_kind(p.at("kind")), p.at("radius_mm"),
-                          vec(p.at("center_lps")), vec(p.at("base_lps")), vec(p.at("normal_lps")),
-                          p.at("arclength_mm"), p.at("angle_deg"), p.at("behind_fold"),
-                          p.at("submerged")});
+                          point_from_json(p.at("center_lps")), point_from_json(p.at("base_lps")),
+                          point_from_json(p.at("normal_lps")), p.at("arclength_mm"),
+                          p.at("angle_deg"), p.at("behind_fold"), p.at("submerged")});
     for (const auto& s : j.at("strands"))
-      t.strands.push_back({s.at("id"), vec(s.at("center_lps")), vec(s.at("direction_lps")),
-                           s.at("radius_mm"), s.at("length_mm"), s.at("circumference_mm"),
-                           s.at("arclength_mm")});
+      t.strands.push_back({s.at("id"), point_from_json(s.at("center_lps")),
+                           point_from_json(s.at("direction_lps")), s.at("radius_mm"),
+                           s.at("length_mm"), s.at("circumference_mm"), s.at("arclength_mm")});
     for (const auto& f : j.at("folds"))
       t.folds.push_back({f.at("arclength_mm"), f.at("angle_deg"), f.at("depth_fraction")});
     for (const auto& p : j.at("fluid_pools"))
       t.fluid_pools.push_back({p.at("start_mm"), p.at("end_mm"), p.at("level_y_lps"), p.at("hu")});
     for (const auto& g : j.at("gas_pockets"))
-      t.gas_pockets.push_back({g.at("organ"), vec(g.at("center_lps")), g.at("radius_mm")});
+      t.gas_pockets.push_back(
+          {g.at("organ"), point_from_json(g.at("center_lps")), g.at("radius_mm")});
     return t;
   } catch (const json::exception& e) {
     throw InvalidInputError(std::string("truth.json: ") + e.what());

@@ -5,6 +5,7 @@
 
 #include "core/common/atomic_file.hpp"
 #include "core/common/errors.hpp"
+#include "core/io/geometry_json.hpp"
 #include "core/io/nifti.hpp"
 #include "core/io/volume_io.hpp"
 #include "core/surface/mesh_io.hpp"
@@ -43,22 +44,11 @@ class StageClock {
   PrecomputeResult& result_;
 };
 
-json vec(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); }
-
-json geometry_json(const VolumeGeometry& g) {
-  json direction = json::array();
-  for (int c = 0; c < 3; ++c) direction.push_back(vec(Eigen::Vector3d(g.direction.col(c))));
-  return {{"dims", g.dims},
-          {"spacing_mm", vec(g.spacing)},
-          {"origin_lps", vec(g.origin)},
-          {"direction_columns", direction}};
-}
-
 json handles_json(const std::vector<RemovedHandle>& handles) {
   json out = json::array();
   for (const auto& h : handles)
     out.push_back({{"loop_length_mm", h.loop_length_mm},
-                   {"center_lps", vec(h.center_lps)},
+                   {"center_lps", point_json(h.center_lps)},
                    {"fill_area_mm2", h.fill_area_mm2}});
   return out;
 }
