@@ -50,9 +50,10 @@ int main(int argc, char** argv) {
   SurfaceOptions surface;
   if (argc > 2) surface.target_edge_mm = std::stod(argv[2]);
   if (argc > 3) options.strands = std::stoi(argv[3]);
-  std::printf("surface benchmark: %s phantom, %d strands, target edge %.2f mm, %u hardware threads\n",
-              phantom::to_string(options.size).c_str(), options.strands, surface.target_edge_mm,
-              std::thread::hardware_concurrency());
+  std::printf(
+      "surface benchmark: %s phantom, %d strands, target edge %.2f mm, %u hardware threads\n",
+      phantom::to_string(options.size).c_str(), options.strands, surface.target_edge_mm,
+      std::thread::hardware_concurrency());
   phantom::Phantom p;
   row("generate phantom", timed([&] { p = phantom::generate_phantom(options); }), "");
   testing::PhantomLumen in;
@@ -62,16 +63,20 @@ int main(int argc, char** argv) {
 
   std::unique_ptr<SegmentField> field;
   TriangleSoup soup;
-  const auto t_field = timed([&] { field = std::make_unique<SegmentField>(in.cleansed, in.lumen, 1); });
+  const auto t_field =
+      timed([&] { field = std::make_unique<SegmentField>(in.cleansed, in.lumen, 1); });
   const auto t_mc = timed([&] { soup = extract_isosurface(*field, surface.iso_hu); });
   const auto& d = field->dims();
   const double box = double(d[0]) * double(d[1]) * double(d[2]);
-  row("segment field", t_field, std::to_string(d[0]) + "x" + std::to_string(d[1]) + "x" + std::to_string(d[2]) + " box");
+  row("segment field", t_field,
+      std::to_string(d[0]) + "x" + std::to_string(d[1]) + "x" + std::to_string(d[2]) + " box");
   row("marching cubes", t_mc, std::to_string(soup.triangles.size()) + " triangles");
-  const double extract_wall = t_field.first + t_mc.first, extract_cpu = t_field.second + t_mc.second;
-  std::printf("%-26s %7.0f Mvoxel/s of the volume (%.0f per CPU second), %.0f Mvoxel/s of the box\n",
-              "  extraction throughput", voxels / extract_wall / 1e6, voxels / extract_cpu / 1e6,
-              box / extract_wall / 1e6);
+  const double extract_wall = t_field.first + t_mc.first,
+               extract_cpu = t_field.second + t_mc.second;
+  std::printf(
+      "%-26s %7.0f Mvoxel/s of the volume (%.0f per CPU second), %.0f Mvoxel/s of the box\n",
+      "  extraction throughput", voxels / extract_wall / 1e6, voxels / extract_cpu / 1e6,
+      box / extract_wall / 1e6);
   SurfaceMesh mesh;
   const auto t_mesh = timed([&] {
     keep_largest_component(soup);
@@ -83,12 +88,13 @@ int main(int argc, char** argv) {
   RemeshOptions remesh;
   remesh.target_edge_mm = surface.target_edge_mm;
   remesh.max_deviation_mm = surface.max_deviation_mm;
-  const auto t_remesh = timed([&] { stats = remesh_isotropic(mesh, IsoProjector(*field, surface.iso_hu), remesh); });
+  const auto t_remesh =
+      timed([&] { stats = remesh_isotropic(mesh, IsoProjector(*field, surface.iso_hu), remesh); });
   char note[256];
   std::snprintf(note, sizeof note,
                 "%zu -> %zu faces; split %.2f collapse %.2f flip %.2f relax %.2f repair %.2f s",
-                stats.faces_before, stats.faces_after, stats.split_s, stats.collapse_s, stats.flip_s,
-                stats.relax_s, stats.repair_s);
+                stats.faces_before, stats.faces_after, stats.split_s, stats.collapse_s,
+                stats.flip_s, stats.relax_s, stats.repair_s);
   row("remesh", t_remesh, note);
   ManifoldReport report;
   row("manifold check", timed([&] { report = check_manifold(mesh); }), "");
@@ -97,6 +103,7 @@ int main(int argc, char** argv) {
               stats.min_angle_deg, 100 * stats.below_min_angle_fraction, remesh.min_angle_deg,
               stats.max_vertex_deviation_mm);
   std::printf("extract + mesh + remesh: %.2f s wall, %.2f s cpu\n",
-              extract_wall + t_mesh.first + t_remesh.first, extract_cpu + t_mesh.second + t_remesh.second);
+              extract_wall + t_mesh.first + t_remesh.first,
+              extract_cpu + t_mesh.second + t_remesh.second);
   return 0;
 }

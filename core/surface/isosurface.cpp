@@ -15,7 +15,8 @@
 
 namespace colonflat {
 
-ZeroedBytes::ZeroedBytes(size_t n) : data_(static_cast<uint8_t*>(std::calloc(std::max<size_t>(n, 1), 1))) {
+ZeroedBytes::ZeroedBytes(size_t n)
+    : data_(static_cast<uint8_t*>(std::calloc(std::max<size_t>(n, 1), 1))) {
   if (!data_) throw std::bad_alloc();
 }
 
@@ -56,7 +57,8 @@ void dilate_axis(const ZeroedBytes& src, const std::vector<uint8_t>& src_rows, Z
           continue;
         }
         for (int64_t d = -radius; d <= radius; ++d)
-          for (int64_t a = std::max<int64_t>(0, -d); a < std::min(nx, nx - d); ++a) out[a] |= in[a + d];
+          for (int64_t a = std::max<int64_t>(0, -d); a < std::min(nx, nx - d); ++a)
+            out[a] |= in[a + d];
       }
     }
 }
@@ -108,7 +110,8 @@ SegmentField::SegmentField(const Volume& cleansed, const LabelVolume& lumen, int
   vstride_ = {1, vd[0], vd[0] * vd[1]};
   const Box box = segment_box(lumen, uint8_t(segment_id));
   segment_voxels_ = box.count;
-  const Eigen::Matrix3d m = cleansed.geometry().direction * cleansed.geometry().spacing.asDiagonal();
+  const Eigen::Matrix3d m =
+      cleansed.geometry().direction * cleansed.geometry().spacing.asDiagonal();
   linear_ = m;
   inverse_ = m.inverse();
   if (segment_voxels_ == 0) {
@@ -121,7 +124,8 @@ SegmentField::SegmentField(const Volume& cleansed, const LabelVolume& lumen, int
     dims_[a] = box.hi[a] + margin + 1 - lo_[a] + 1;
   }
   n_offset_ = (lo_[2] * vd[1] + lo_[1]) * vd[0] + lo_[0];
-  origin_ = cleansed.geometry().index_to_lps(Vector3d(double(lo_[0]), double(lo_[1]), double(lo_[2])));
+  origin_ =
+      cleansed.geometry().index_to_lps(Vector3d(double(lo_[0]), double(lo_[1]), double(lo_[2])));
   build_mask(lumen, segment_id, margin);
 }
 
@@ -140,7 +144,8 @@ void SegmentField::build_mask(const LabelVolume& lumen, int segment_id, int marg
         if (j < 0 || j >= vd[1]) continue;
         const int64_t a0 = std::max<int64_t>(0, -lo_[0]);
         const int64_t a1 = std::min<int64_t>(dims_[0], vd[0] - lo_[0]);
-        fn(size_t(c * dims_[1] + b), a0, a1, lumen.labels.data() + lumen.linear_index(lo_[0], j, k));
+        fn(size_t(c * dims_[1] + b), a0, a1,
+           lumen.labels.data() + lumen.linear_index(lo_[0], j, k));
       }
     }
   };
@@ -193,7 +198,8 @@ double SegmentField::sample(const Vector3d& lps, Vector3d* gradient) const {
     f[a] = x[a] - double(base[a]);
   }
   double v[8];
-  for (int u = 0; u < 8; ++u) v[u] = at(base[0] + (u & 1), base[1] + (u >> 1 & 1), base[2] + (u >> 2));
+  for (int u = 0; u < 8; ++u)
+    v[u] = at(base[0] + (u & 1), base[1] + (u >> 1 & 1), base[2] + (u >> 2));
   // Interpolate along x, then y, then z, keeping the partial derivatives.
   double vx[4], dx[4];
   for (int q = 0; q < 4; ++q) {
@@ -204,8 +210,8 @@ double SegmentField::sample(const Vector3d& lps, Vector3d* gradient) const {
   const double value = vy0 + f[2] * (vy1 - vy0);
   if (gradient) {
     const double gx0 = dx[0] + f[1] * (dx[1] - dx[0]), gx1 = dx[2] + f[1] * (dx[3] - dx[2]);
-    const Vector3d g(gx0 + f[2] * (gx1 - gx0), (1 - f[2]) * (vx[1] - vx[0]) + f[2] * (vx[3] - vx[2]),
-                     vy1 - vy0);
+    const Vector3d g(gx0 + f[2] * (gx1 - gx0),
+                     (1 - f[2]) * (vx[1] - vx[0]) + f[2] * (vx[3] - vx[2]), vy1 - vy0);
     *gradient = inverse_.transpose() * g;  // chain rule: lattice = inverse · (lps − origin)
   }
   return value;
@@ -261,7 +267,8 @@ struct CubeCases {
     const Vector3d m0 = edge_midpoint(t[0]), m1 = edge_midpoint(t[1]), m2 = edge_midpoint(t[2]);
     if ((m1 - m0).cross(m2 - m0).dot(corner_position(0) - m0) < 0)
       for (Case& c : cases)
-        for (int i = 0; i < c.count; ++i) std::swap(c.triangles[size_t(i)][1], c.triangles[size_t(i)][2]);
+        for (int i = 0; i < c.count; ++i)
+          std::swap(c.triangles[size_t(i)][1], c.triangles[size_t(i)][2]);
   }
 
   static void build(int sign, Case& out) {
@@ -281,7 +288,8 @@ struct CubeCases {
       }
     }
     auto emit = [&](uint8_t a, uint8_t b, uint8_t c) {
-      if (out.count == out.triangles.size()) throw std::logic_error("marching cubes: case overflow");
+      if (out.count == out.triangles.size())
+        throw std::logic_error("marching cubes: case overflow");
       out.triangles[out.count++] = {a, b, c};
     };
     const int high = ~sign & 0xff;
@@ -292,7 +300,8 @@ struct CubeCases {
     }
     std::vector<std::array<uint8_t, 3>> triangles;
     for (const auto& loop : loops)
-      if (!triangulate(loop, triangles)) throw std::logic_error("marching cubes: no valid triangulation");
+      if (!triangulate(loop, triangles))
+        throw std::logic_error("marching cubes: no valid triangulation");
     for (const auto& t : triangles) emit(t[0], t[1], t[2]);
   }
 
@@ -312,20 +321,23 @@ struct CubeCases {
 
   // Triangulates the polygon without such diagonals: splits off the triangle on its first side
   // at each apex in turn, recursing on what remains (the polygons have at most 12 corners).
-  static bool triangulate(const std::vector<uint8_t>& polygon, std::vector<std::array<uint8_t, 3>>& out) {
+  static bool triangulate(const std::vector<uint8_t>& polygon,
+                          std::vector<std::array<uint8_t, 3>>& out) {
     const size_t n = polygon.size(), mark = out.size();
     if (n == 3) {
       out.push_back({polygon[0], polygon[1], polygon[2]});
       return true;
     }
     for (size_t k = 2; k < n; ++k) {
-      if ((k != 2 && !may_join(polygon[1], polygon[k])) || (k != n - 1 && !may_join(polygon[k], polygon[0])))
+      if ((k != 2 && !may_join(polygon[1], polygon[k])) ||
+          (k != n - 1 && !may_join(polygon[k], polygon[0])))
         continue;
       const std::vector<uint8_t> left(polygon.begin() + 1, polygon.begin() + long(k) + 1);
       std::vector<uint8_t> right(polygon.begin() + long(k), polygon.end());
       right.push_back(polygon[0]);
       out.push_back({polygon[0], polygon[1], polygon[k]});
-      if ((left.size() < 3 || triangulate(left, out)) && (right.size() < 3 || triangulate(right, out)))
+      if ((left.size() < 3 || triangulate(left, out)) &&
+          (right.size() < 3 || triangulate(right, out)))
         return true;
       out.resize(mark);
     }
@@ -353,7 +365,8 @@ struct CubeCases {
       segments.emplace_back(edges[size_t(crossing[0])], edges[size_t(crossing[1])]);
     } else if (crossing.size() == 4) {  // the saddle: cut off each low corner on its own
       for (int k = 0; k < 4; ++k)
-        if (below(square[size_t(k)])) segments.emplace_back(edges[size_t((k + 3) % 4)], edges[size_t(k)]);
+        if (below(square[size_t(k)]))
+          segments.emplace_back(edges[size_t((k + 3) % 4)], edges[size_t(k)]);
     }
     for (auto [e1, e2] : segments) {
       const Vector3d a = edge_midpoint(e1), d = edge_midpoint(e2) - a;
@@ -367,13 +380,15 @@ struct CubeCases {
   // A band between the loops around two high corners on a body diagonal. Its triangles run
   // along each loop in the loop's own sense, as a cap would, so the neighbours still match.
   template <typename Emit>
-  static void add_tube(const std::vector<uint8_t>& first, const std::vector<uint8_t>& second, Emit emit) {
+  static void add_tube(const std::vector<uint8_t>& first, const std::vector<uint8_t>& second,
+                       Emit emit) {
     if (first.size() != 3 || second.size() != 3) throw std::logic_error("marching cubes: bad tube");
     std::array<uint8_t, 3> other = {second[2], second[1], second[0]};
     // Pair each edge with its parallel one, so that the band does not twist.
     for (int r = 0; r < 3; ++r) {
       bool parallel = true;
-      for (int i = 0; i < 3; ++i) parallel = parallel && (first[size_t(i)] & 3) == (other[size_t((i + r) % 3)] & 3);
+      for (int i = 0; i < 3; ++i)
+        parallel = parallel && (first[size_t(i)] & 3) == (other[size_t((i + r) % 3)] & 3);
       if (!parallel) continue;
       for (int i = 0; i < 3; ++i) {
         const uint8_t a0 = first[size_t(i)], a1 = first[size_t((i + 1) % 3)];
@@ -437,7 +452,8 @@ std::vector<uint32_t> classify(const SegmentField& field, float level, ZeroedByt
           uint8_t crossing = 0;
           for (int axis = 0; axis < 3; ++axis) {
             if ((axis == 0 ? a : p[axis]) + 1 >= L.d[axis]) continue;
-            if ((code[n] ^ code[size_t(int64_t(n) + delta[axis])]) & kBelow) crossing |= uint8_t(1 << axis);
+            if ((code[n] ^ code[size_t(int64_t(n) + delta[axis])]) & kBelow)
+              crossing |= uint8_t(1 << axis);
           }
           code[n] |= crossing;
           count += crossings(crossing);
@@ -526,7 +542,8 @@ TriangleSoup extract_isosurface(const SegmentField& field, double iso) {
   const Lattice L{field.dims()};
   if (!(level < field.tissue_hu()))
     throw InvalidInputError("surface: the iso level " + std::to_string(iso) +
-                            " HU must be below the tissue value " + std::to_string(field.tissue_hu()));
+                            " HU must be below the tissue value " +
+                            std::to_string(field.tissue_hu()));
   ZeroedBytes code;
   const std::vector<uint32_t> row_count = classify(field, level, code);
   std::vector<uint64_t> row_offset(row_count.size() + 1, 0);
@@ -610,7 +627,9 @@ SurfaceMesh to_surface_mesh(const TriangleSoup& soup) {
   mesh.reserve(nv, nf * 3 / 2, nf);
   for (const Vector3d& p : soup.points) mesh.add_vertex(SurfaceMesh::Point(p.x(), p.y(), p.z()));
   // Corner 3f + c is the directed edge t[c] → t[c + 1] of triangle f, filed under its lower end.
-  auto end = [&](size_t corner, int step) { return soup.triangles[corner / 3][(corner + size_t(step)) % 3]; };
+  auto end = [&](size_t corner, int step) {
+    return soup.triangles[corner / 3][(corner + size_t(step)) % 3];
+  };
   auto uses = surface_detail::build_lists<uint32_t>(
       nv, 3 * nf, [&](size_t i) { return std::min(end(i, 0), end(i, 1)); },
       [](size_t i) { return uint32_t(i); });
@@ -618,7 +637,8 @@ SurfaceMesh to_surface_mesh(const TriangleSoup& soup) {
   for (uint32_t u = 0; u < nv; ++u) {
     auto list = uses.of(u);
     auto upper = [&](uint32_t corner) { return std::max(end(corner, 0), end(corner, 1)); };
-    std::sort(list.begin(), list.end(), [&](uint32_t a, uint32_t b) { return upper(a) < upper(b); });
+    std::sort(list.begin(), list.end(),
+              [&](uint32_t a, uint32_t b) { return upper(a) < upper(b); });
     for (size_t i = 0; i < list.size(); i += 2) {
       const uint32_t w = upper(list[i]);
       const bool pair = i + 1 < list.size() && upper(list[i + 1]) == w &&
@@ -627,7 +647,8 @@ SurfaceMesh to_surface_mesh(const TriangleSoup& soup) {
       if (!pair)
         throw TopologyError("surface: edge (" + std::to_string(u) + ", " + std::to_string(w) +
                             ") is not shared by exactly two oppositely oriented triangles");
-      const auto h = mesh.new_edge(SurfaceMesh::VertexHandle(int(u)), SurfaceMesh::VertexHandle(int(w)));
+      const auto h =
+          mesh.new_edge(SurfaceMesh::VertexHandle(int(u)), SurfaceMesh::VertexHandle(int(w)));
       for (size_t k = i; k < i + 2; ++k)
         halfedge[list[k]] = end(list[k], 0) == u ? h : mesh.opposite_halfedge_handle(h);
     }
@@ -638,7 +659,8 @@ SurfaceMesh to_surface_mesh(const TriangleSoup& soup) {
     for (size_t c = 0; c < 3; ++c) {
       mesh.set_face_handle(halfedge[3 * f + c], face);
       mesh.set_next_halfedge_handle(halfedge[3 * f + c], halfedge[3 * f + (c + 1) % 3]);
-      mesh.set_halfedge_handle(SurfaceMesh::VertexHandle(int(soup.triangles[f][c])), halfedge[3 * f + c]);
+      mesh.set_halfedge_handle(SurfaceMesh::VertexHandle(int(soup.triangles[f][c])),
+                               halfedge[3 * f + c]);
     }
   }
   return mesh;

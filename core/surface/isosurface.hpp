@@ -76,7 +76,8 @@ class SegmentField {
   [[nodiscard]] float at(int64_t a, int64_t b, int64_t c) const {
     const size_t n = static_cast<size_t>((c * dims_[1] + b) * dims_[0] + a);
     if (!inside_[n]) return tissue_;
-    return volume_->voxels()[static_cast<size_t>(n_offset_ + c * vstride_[2] + b * vstride_[1] + a)];
+    return volume_
+        ->voxels()[static_cast<size_t>(n_offset_ + c * vstride_[2] + b * vstride_[1] + a)];
   }
 
   [[nodiscard]] Eigen::Vector3d lattice_to_lps(const Eigen::Vector3d& abc) const {
@@ -89,7 +90,8 @@ class SegmentField {
   [[nodiscard]] const Eigen::Matrix3d& linear() const { return linear_; }
 
   /// Trilinear value at an LPS point (tissue outside the lattice); with its LPS gradient if asked.
-  [[nodiscard]] double sample(const Eigen::Vector3d& lps, Eigen::Vector3d* gradient = nullptr) const;
+  [[nodiscard]] double sample(const Eigen::Vector3d& lps,
+                              Eigen::Vector3d* gradient = nullptr) const;
 
  private:
   void build_mask(const LabelVolume& lumen, int segment_id, int margin);
@@ -98,7 +100,7 @@ class SegmentField {
   std::array<int64_t, 3> lo_{0, 0, 0}, dims_{0, 0, 0};
   std::array<int64_t, 3> vstride_{1, 0, 0};
   int64_t n_offset_ = 0;  ///< linear index of lattice point (0,0,0) in the volume (may be < 0)
-  ZeroedBytes inside_;               ///< 1 where the field is the volume's HU
+  ZeroedBytes inside_;    ///< 1 where the field is the volume's HU
   std::vector<uint8_t> row_inside_;  ///< per lattice row: any point inside
   size_t segment_voxels_ = 0;
   float tissue_;
@@ -107,12 +109,12 @@ class SegmentField {
 };
 
 /// Marching cubes at `iso` (nudged by 1/32 HU when it is an integer, so that no integral
-/// sample equals it), which must be below the field's tissue value. Triangles are oriented with normals towards lower values. Parallel over
-/// slabs; the output is the same for any thread count.
+/// sample equals it), which must be below the field's tissue value. Triangles are oriented with
+/// normals towards lower values. Parallel over slabs; the output is the same for any thread count.
 TriangleSoup extract_isosurface(const SegmentField& field, double iso);
 
 struct ComponentSelection {
-  size_t components = 0;     ///< in the input
+  size_t components = 0;       ///< in the input
   double kept_volume_mm3 = 0;  ///< |enclosed volume| of the kept one
   size_t dropped_triangles = 0;
 };

@@ -1,5 +1,7 @@
 // The lumen wall of one segment: iso-surface → largest component → OpenMesh → isotropic remesh
-// → verified closed manifold.
+// → verified closed manifold. Of the iso-surface's components only the one enclosing the most
+// volume is the wall: the others are gas the field's margin clipped, or tissue floating in the
+// lumen.
 #include "core/surface/lumen_surface.hpp"
 
 #include <cmath>
@@ -13,8 +15,7 @@ namespace colonflat {
 namespace {
 
 void validate(const SurfaceOptions& o) {
-  if (!std::isfinite(o.iso_hu))
-    throw InvalidInputError("surface: the iso level must be finite");
+  if (!std::isfinite(o.iso_hu)) throw InvalidInputError("surface: the iso level must be finite");
   if (!(o.target_edge_mm > 0.01 && o.target_edge_mm < 100))
     throw InvalidInputError("surface: target edge length " + std::to_string(o.target_edge_mm) +
                             " mm is outside (0.01, 100) mm");
@@ -45,8 +46,9 @@ SurfaceMesh extract_lumen_surface(const Volume& cleansed, const LabelVolume& lum
   RemeshOptions remesh;
   remesh.target_edge_mm = options.target_edge_mm;
   remesh.max_deviation_mm = options.max_deviation_mm;
-  remesh_isotropic(mesh, IsoProjector(field, options.iso_hu), remesh,
-                   [&](std::string_view, double f) { report_progress(progress, "surface", 0.25 + 0.7 * f); });
+  remesh_isotropic(
+      mesh, IsoProjector(field, options.iso_hu), remesh,
+      [&](std::string_view, double f) { report_progress(progress, "surface", 0.25 + 0.7 * f); });
   mesh.update_normals();
   const ManifoldReport report = check_manifold(mesh);
   if (!report.closed_manifold() || report.components != 1 || report.degenerate_faces != 0)

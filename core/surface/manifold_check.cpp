@@ -131,8 +131,10 @@ ManifoldReport analyse(const TriangleSoup& soup, std::vector<uint8_t>& bad_verte
   double length_sum = 0;
   r.min_edge_mm = std::numeric_limits<double>::infinity();
   for (uint32_t v = 0; v < n; ++v) {
-    auto list = std::span<EdgeUse>(uses.items.data() + uses.start[v], uses.items.data() + uses.start[v + 1]);
-    std::sort(list.begin(), list.end(), [](const EdgeUse& a, const EdgeUse& b) { return a.upper < b.upper; });
+    auto list = std::span<EdgeUse>(uses.items.data() + uses.start[v],
+                                   uses.items.data() + uses.start[v + 1]);
+    std::sort(list.begin(), list.end(),
+              [](const EdgeUse& a, const EdgeUse& b) { return a.upper < b.upper; });
     for (size_t i = 0; i < list.size();) {
       size_t j = i;
       int forward = 0;
@@ -176,7 +178,8 @@ ManifoldReport analyse(const TriangleSoup& soup, std::vector<uint8_t>& bad_verte
   for (uint32_t v = 0; v < n; ++v) {
     if (!faces_per_root[v]) continue;
     ++r.components;
-    const auto chi = int64_t(vertices_per_root[v]) - int64_t(edges_per_root[v]) + int64_t(faces_per_root[v]);
+    const auto chi =
+        int64_t(vertices_per_root[v]) - int64_t(edges_per_root[v]) + int64_t(faces_per_root[v]);
     r.genus += int((2 - chi - int64_t(loops_per_root[v])) / 2);
   }
   r.euler_characteristic = int(int64_t(n) - int64_t(r.edges) + int64_t(nf));

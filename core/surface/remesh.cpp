@@ -20,8 +20,11 @@ using EH = Mesh::EdgeHandle;
 using FH = Mesh::FaceHandle;
 
 constexpr double kRad = std::numbers::pi / 180.0;
-constexpr double kMinArea = 1e-6;  // mm²: below this, cotangent weights are noise
+constexpr double kMinArea = 1e-6;                // mm²: below this, cotangent weights are noise
 const double kShapedSin = std::sin(1.0 * kRad);  // a sliver's normal below this means nothing
+// Splitting above 4/3 L and collapsing below 4/5 L settles at a mean edge of about 0.93 L, so L
+// is the target over that: the target is the mean.
+constexpr double kMeanEdgeRatio = 0.93;
 
 // Angles are compared through the sine of a triangle's smallest angle (at most 60°, where the
 // sine still grows): sin θ = 2A / (product of the two longer sides), no trigonometry needed.
@@ -103,7 +106,8 @@ class Topology {
   [[nodiscard]] bool collapse_ok(HH h, std::vector<VH>& ring) const {
     const HH o = opp(h);
     const VH v0 = from(h), v1 = to(h);
-    if (m_.status(m_.edge_handle(h)).deleted() || m_.status(v0).deleted() || m_.status(v1).deleted())
+    if (m_.status(m_.edge_handle(h)).deleted() || m_.status(v0).deleted() ||
+        m_.status(v1).deleted())
       return false;
     VH vl, vr;
     for (HH side : {h, o}) {
@@ -156,8 +160,13 @@ struct Limits {
 class Remesher {
  public:
   Remesher(Mesh& mesh, const SurfaceOracle& oracle, const RemeshOptions& options)
-      : mesh_(mesh), topo_(mesh), oracle_(oracle), o_(options), lo_(0.8 * options.target_edge_mm),
-        hi_(4.0 / 3.0 * options.target_edge_mm), sin_soft_(std::sin(options.min_angle_deg * kRad)) {}
+      : mesh_(mesh),
+        topo_(mesh),
+        oracle_(oracle),
+        o_(options),
+        lo_(0.8 * options.target_edge_mm / kMeanEdgeRatio),
+        hi_(4.0 / 3.0 * options.target_edge_mm / kMeanEdgeRatio),
+        sin_soft_(std::sin(options.min_angle_deg * kRad)) {}
 
   RemeshStats run(const ProgressFn& progress);
 
@@ -193,7 +202,8 @@ class Remesher {
 };
 
 // Onto the surface: Newton steps, or a search along the mesh normal where they fail.
-std::optional<Vector3d> Remesher::snap(const Vector3d& p, const Vector3d& normal, double max_move) const {
+std::optional<Vector3d> Remesher::snap(const Vector3d& p, const Vector3d& normal,
+                                       double max_move) const {
   if (auto q = oracle_.project(p, max_move)) return q;
   return oracle_.project_along(p, normal, max_move);
 }
@@ -234,7 +244,8 @@ bool Remesher::try_collapse(HH h, const Limits& limits) {
   const Vector3d p1 = topo_.pos(v1);
   bool too_long = false;  // the cheapest test first: it refuses most collapses
   topo_.for_outgoing(v0, [&](HH g) {
-    too_long = too_long || (topo_.pos(topo_.to(g)) - p1).squaredNorm() > limits.max_edge * limits.max_edge;
+    too_long =
+        too_long || (topo_.pos(topo_.to(g)) - p1).squaredNorm() > limits.max_edge * limits.max_edge;
   });
   if (too_long || !topo_.collapse_ok(h, ring_)) return false;
   const HH gone_right = topo_.next(topo_.opp(h));  // v0 → vr, in the face right of h
@@ -275,11 +286,13 @@ bool Remesher::try_flip(EH e, const Limits& limits, bool require_better_angles) 
   const Tri left = topo_.triangle(h), right = topo_.triangle(g);
   const Vector3d &a = left.a, &b = left.b, &c = left.c, &d = right.c;
   const double old_sin = std::min(left.sin_min(), right.sin_min());
-  const Vector3d reference = unit_or_zero(unit_or_zero(left.normal()) + unit_or_zero(right.normal()));
+  const Vector3d reference =
+      unit_or_zero(unit_or_zero(left.normal()) + unit_or_zero(right.normal()));
   const NewFace faces[2] = {{{a, d, c}, reference}, {{d, b, c}, reference}};
   Limits local = limits;
   local.sin_floor = std::min(limits.sin_floor, old_sin);
-  local.min_area = std::min(limits.min_area, 0.5 * std::min(left.normal().norm(), right.normal().norm()));
+  local.min_area =
+      std::min(limits.min_area, 0.5 * std::min(left.normal().norm(), right.normal().norm()));
   double new_sin = 0;
   const Tri old[2] = {left, right};
   if (!acceptable(faces, old, local, &new_sin)) return false;
@@ -414,7 +427,8 @@ bool Remesher::moved_badly(FH f) const {
   if (d <= o_.max_deviation_mm) return false;
   const HH h = mesh_.halfedge_handle(f);
   const Vector3d old = (before_[size_t(topo_.from(h).idx())] + before_[size_t(topo_.to(h).idx())] +
-                        before_[size_t(topo_.to(topo_.next(h)).idx())]) / 3.0;
+                        before_[size_t(topo_.to(topo_.next(h)).idx())]) /
+                       3.0;
   return d > oracle_.distance(old);
 }
 
@@ -466,7 +480,9 @@ bool Remesher::repair_face(FH f, double sin_threshold) {
            (topo_.pos(topo_.to(y)) - topo_.pos(topo_.from(y))).squaredNorm();
   });
   const Limits limits{s + 1e-9, 0.0, 2.0 * hi_};
-  auto collapse_either = [&](HH h) { return try_collapse(h, limits) || try_collapse(topo_.opp(h), limits); };
+  auto collapse_either = [&](HH h) {
+    return try_collapse(h, limits) || try_collapse(topo_.opp(h), limits);
+  };
   return try_flip(mesh_.edge_handle(hs[2]), limits, true) || collapse_either(hs[0]) ||
          try_flip(mesh_.edge_handle(hs[1]), limits, true) ||
          try_flip(mesh_.edge_handle(hs[0]), limits, true) || collapse_either(hs[1]);

@@ -3,7 +3,9 @@
 // Kobbelt 2004): split long edges, collapse short ones, flip towards valence 6, smooth
 // tangentially and project back onto the surface. Every operation is topology-preserving (the
 // collapse checks the link condition) and is refused if it would fold a face, create a needle
-// or move the mesh further from the surface than the allowed deviation.
+// or move the mesh further from the surface than the allowed deviation; where the input already
+// breaks a limit (the extraction's slivers, a fold thinner than a voxel) an operation may not
+// make it worse. A final repair removes what is left below the needle angle.
 #include <Eigen/Core>
 #include <cstddef>
 #include <optional>
@@ -30,18 +32,18 @@ class SurfaceOracle {
 };
 
 struct RemeshOptions {
-  double target_edge_mm = 0.8;
-  double max_deviation_mm = 0.2;   ///< of vertices, edge midpoints and face centroids
-  int iterations = 4;              ///< split–collapse–flip–smooth rounds
-  double min_angle_deg = 15.0;     ///< no operation may create an angle below this ...
-  double needle_angle_deg = 5.0;   ///< ... and the final repair removes every angle below this
+  double target_edge_mm = 0.8;    ///< the mean edge length of the result
+  double max_deviation_mm = 0.2;  ///< of vertices, new edges' midpoints and face centroids
+  int iterations = 4;             ///< split–collapse–flip–smooth rounds
+  double min_angle_deg = 15.0;    ///< no operation may create a smaller angle than this ...
+  double needle_angle_deg = 5.0;  ///< ... and the final repair removes every one below this
 };
 
 struct RemeshStats {
   size_t splits = 0, collapses = 0, flips = 0, repairs = 0;
   size_t faces_before = 0, faces_after = 0;
-  size_t needles_left = 0;         ///< faces with an angle below needle_angle_deg at the end
-  double min_angle_deg = 0;        ///< the smallest angle of the result
+  size_t needles_left = 0;              ///< faces with an angle below needle_angle_deg at the end
+  double min_angle_deg = 0;             ///< the smallest angle of the result
   double below_min_angle_fraction = 0;  ///< faces with an angle below min_angle_deg
   double max_vertex_deviation_mm = 0;   ///< oracle distance of the worst vertex
   double seconds = 0;

@@ -34,8 +34,8 @@ inline VolumeGeometry oblique_grid(const Eigen::Vector3d& center, const Eigen::V
   g.direction = Eigen::AngleAxisd(0.4, Eigen::Vector3d(1, -2, 3).normalized()).toRotationMatrix();
   if (mirror) g.direction.col(1) *= -1.0;
   for (int a = 0; a < 3; ++a) g.dims[a] = int64_t(std::ceil(extent_mm[a] / spacing[a])) + 1;
-  const Eigen::Vector3d half = 0.5 * Eigen::Vector3d(double(g.dims[0] - 1), double(g.dims[1] - 1),
-                                                     double(g.dims[2] - 1));
+  const Eigen::Vector3d half =
+      0.5 * Eigen::Vector3d(double(g.dims[0] - 1), double(g.dims[1] - 1), double(g.dims[2] - 1));
   g.origin = center - g.direction * spacing.cwiseProduct(half);
   return g;
 }

@@ -61,7 +61,8 @@ TEST(LumenSurface, SphereWallIsClosedAccurateAndFacesTheAir) {
   const double r_iso = kSphereRadius + testing::iso_offset(-500);
   EXPECT_LT(worst_radial_error(vertices_of(mesh), kSphereCenter, kSphereRadius), 0.2);
   EXPECT_LT(worst_radial_error(vertices_of(mesh), kSphereCenter, r_iso), 0.1);
-  EXPECT_NEAR(r.mean_edge_mm, SurfaceOptions{}.target_edge_mm, 0.15 * SurfaceOptions{}.target_edge_mm);
+  EXPECT_NEAR(r.mean_edge_mm, SurfaceOptions{}.target_edge_mm,
+              0.15 * SurfaceOptions{}.target_edge_mm);
   for (auto f : mesh.faces()) {  // into the lumen: towards the centre, where the air is
     const Vector3d n = testing::face_normal(mesh, f);
     ASSERT_GT(n.dot(kSphereCenter - testing::centroid(mesh, f)), 0.0) << "face " << f.idx();
@@ -171,7 +172,8 @@ const PhantomCase& phantom_case(int strands) {
   static std::map<int, PhantomCase> cache;
   if (auto it = cache.find(strands); it != cache.end()) return it->second;
   const auto dir = testing::small_phantom_dir(1, strands);
-  auto lumen = testing::lumen_from_labels(read_nifti(dir / "ct.nii.gz"), read_nifti(dir / "labels.nii.gz"));
+  auto lumen =
+      testing::lumen_from_labels(read_nifti(dir / "ct.nii.gz"), read_nifti(dir / "labels.nii.gz"));
   return cache[strands] = {std::move(lumen.cleansed), std::move(lumen.lumen),
                            phantom::read_truth(dir / "truth.json")};
 }
@@ -241,10 +243,11 @@ TEST(LumenSurfacePhantom, StrandFreeWallIsOneGenusZeroSurfaceOnTheTruthWall) {
   }
   EXPECT_GE(smallest, 5.0);
   EXPECT_LT(double(below15) / double(mesh.n_faces()), 0.01);
-  std::printf("[ phantom h0 ] %s; mean distance to labels %.3f mm, worst off-level %.2e mm, "
-              "min angle %.1f°, %.3f%% below 15°\n",
-              r.summary().c_str(), mean, worst_level, smallest,
-              100.0 * double(below15) / double(mesh.n_faces()));
+  std::printf(
+      "[ phantom h0 ] %s; mean distance to labels %.3f mm, worst off-level %.2e mm, "
+      "min angle %.1f°, %.3f%% below 15°\n",
+      r.summary().c_str(), mean, worst_level, smallest,
+      100.0 * double(below15) / double(mesh.n_faces()));
 }
 
 TEST(LumenSurfacePhantom, EachStrandAddsOneHandle) {

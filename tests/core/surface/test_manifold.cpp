@@ -28,7 +28,8 @@ TriangleSoup grid_torus(int n, int m) {
   for (int i = 0; i < n; ++i)
     for (int j = 0; j < m; ++j) {
       const double u = 2 * std::numbers::pi * i / n, v = 2 * std::numbers::pi * j / m;
-      t.points.emplace_back((3 + std::cos(v)) * std::cos(u), (3 + std::cos(v)) * std::sin(u), std::sin(v));
+      t.points.emplace_back((3 + std::cos(v)) * std::cos(u), (3 + std::cos(v)) * std::sin(u),
+                            std::sin(v));
     }
   auto id = [&](int i, int j) { return uint32_t(((i + n) % n) * m + (j + m) % m); };
   for (int i = 0; i < n; ++i)
@@ -56,7 +57,8 @@ TriangleSoup merged(const TriangleSoup& a, const TriangleSoup& b) {
 }
 
 TEST(ManifoldCheck, ClosedTetrahedron) {
-  for (const ManifoldReport& r : {check_manifold(tetrahedron()), check_manifold(to_mesh(tetrahedron()))}) {
+  for (const ManifoldReport& r :
+       {check_manifold(tetrahedron()), check_manifold(to_mesh(tetrahedron()))}) {
     EXPECT_TRUE(r.closed_manifold()) << r.summary();
     EXPECT_EQ(r.vertices, 4u);
     EXPECT_EQ(r.edges, 6u);
@@ -76,7 +78,8 @@ TEST(ManifoldCheck, TorusHasGenusOneAndTwoShapesTwoComponents) {
   EXPECT_TRUE(torus.closed_manifold()) << torus.summary();
   EXPECT_EQ(torus.genus, 1);
   EXPECT_EQ(torus.euler_characteristic, 0);
-  const ManifoldReport both = check_manifold(to_mesh(merged(grid_torus(12, 8), tetrahedron(Vector3d(9, 0, 0)))));
+  const ManifoldReport both =
+      check_manifold(to_mesh(merged(grid_torus(12, 8), tetrahedron(Vector3d(9, 0, 0)))));
   EXPECT_TRUE(both.closed_manifold());
   EXPECT_EQ(both.components, 2u);
   EXPECT_EQ(both.genus, 1);  // summed over the components
@@ -95,8 +98,8 @@ TEST(ManifoldCheck, ThreeFacesOnOneEdgeAreNonManifold) {
 
 TEST(ManifoldCheck, BowTieVertexIsNonManifold) {
   // Two triangles sharing one vertex only (OpenMesh can hold this one)...
-  const TriangleSoup open{{Vector3d(0, 0, 0), Vector3d(1, 0, 0), Vector3d(0, 1, 0), Vector3d(-1, 0, 0),
-                           Vector3d(0, -1, 0)},
+  const TriangleSoup open{{Vector3d(0, 0, 0), Vector3d(1, 0, 0), Vector3d(0, 1, 0),
+                           Vector3d(-1, 0, 0), Vector3d(0, -1, 0)},
                           {{0, 1, 2}, {0, 3, 4}}};
   for (const ManifoldReport& r : {check_manifold(open), check_manifold(to_mesh(open))}) {
     EXPECT_EQ(r.non_manifold_vertices, 1u) << r.summary();
@@ -141,7 +144,7 @@ TEST(ManifoldCheck, BoundaryLoopsAreCounted) {
     EXPECT_EQ(r.boundary_loops, 1u);
     EXPECT_FALSE(r.closed_manifold());
     EXPECT_EQ(r.non_manifold_vertices, 0u);  // boundary vertices have a path for a link
-    EXPECT_EQ(r.genus, 0);                     // a disk
+    EXPECT_EQ(r.genus, 0);                   // a disk
   }
   TriangleSoup annulus = grid_torus(12, 8);
   annulus.triangles.resize(annulus.triangles.size() - 2 * 8);  // drop one ring of quads
@@ -227,7 +230,8 @@ TEST(MarchingCubes, AirIsSixConnectedAndTissueTwentySixConnected) {
   // joined across a corner, apart across a gap.
   auto tissue_pair = [](int di, int dj, int dk) {
     const auto c = lattice(8, [&](int i, int j, int k) {
-      const bool tissue = (i == 3 && j == 3 && k == 3) || (i == 3 + di && j == 3 + dj && k == 3 + dk);
+      const bool tissue =
+          (i == 3 && j == 3 && k == 3) || (i == 3 + di && j == 3 + dj && k == 3 + dk);
       return int16_t(tissue ? 40 : -1000);
     });
     return check_manifold(extract_isosurface(SegmentField(c.ct, c.lumen, 1), -500));
@@ -237,13 +241,14 @@ TEST(MarchingCubes, AirIsSixConnectedAndTissueTwentySixConnected) {
   EXPECT_EQ(tissue_pair(2, 0, 0).components, 3u);
   // A tissue sheet one voxel thin that runs diagonally (a staircase, in every orientation) keeps
   // the air on its two sides apart: no holes in a thin fold.
-  for (const Vector3d& step : {Vector3d(1, 1, 0), Vector3d(1, -1, 0), Vector3d(1, 0, -1), Vector3d(1, 1, 1),
-                               Vector3d(1, -1, 1)}) {
+  for (const Vector3d& step : {Vector3d(1, 1, 0), Vector3d(1, -1, 0), Vector3d(1, 0, -1),
+                               Vector3d(1, 1, 1), Vector3d(1, -1, 1)}) {
     const auto c = lattice(16, [&](int i, int j, int k) {
       const Vector3d p(i - 8, j - 8, k - 8);
       return int16_t(std::lround(p.dot(step)) == 0 ? 40 : -1000);
     });
-    const ManifoldReport r = check_manifold(extract_isosurface(SegmentField(c.ct, c.lumen, 1), -500));
+    const ManifoldReport r =
+        check_manifold(extract_isosurface(SegmentField(c.ct, c.lumen, 1), -500));
     EXPECT_TRUE(r.closed_manifold());
     EXPECT_EQ(r.components, 2u) << "sheet normal " << step.transpose();
     EXPECT_EQ(r.genus, 0) << "sheet normal " << step.transpose();

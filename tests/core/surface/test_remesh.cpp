@@ -87,7 +87,8 @@ TEST(Remesh, ExactSphereReachesTheTargetOnTheSurface) {
     EXPECT_EQ(m.components, 1u);
     EXPECT_NEAR(m.mean_edge_mm, target, 0.15 * target);
     for (auto v : mesh.vertices()) ASSERT_LT(sphere.distance(position(mesh, v)), 1e-6);
-    for (auto f : mesh.faces()) ASSERT_LT(sphere.distance(testing::centroid(mesh, f)), o.max_deviation_mm);
+    for (auto f : mesh.faces())
+      ASSERT_LT(sphere.distance(testing::centroid(mesh, f)), o.max_deviation_mm);
     expect_good_triangles(mesh, stats);
   }
 }
@@ -112,9 +113,9 @@ TEST(Remesh, IsoSurfaceRemeshingKeepsTopologyAndDeviation) {
 TEST(Remesh, TorusKeepsItsHandleAtEveryResolution) {
   const Vector3d c(3, -4, 20), axis = Vector3d(2, -1, 1).normalized();
   auto distance = [&](const Vector3d& p) { return testing::torus_distance(p, c, axis, 16, 5); };
-  Extracted e = extract_raw(testing::make_case(
-      testing::oblique_grid(c, Vector3d(50, 50, 50), testing::kCtSpacing), distance,
-      [](const Vector3d&) { return uint8_t{1}; }));
+  Extracted e = extract_raw(
+      testing::make_case(testing::oblique_grid(c, Vector3d(50, 50, 50), testing::kCtSpacing),
+                         distance, [](const Vector3d&) { return uint8_t{1}; }));
   ASSERT_EQ(check_manifold(e.mesh).genus, 1);
   const double offset = testing::iso_offset(-500);
   for (double target : {0.4, 1.0, 2.5}) {
