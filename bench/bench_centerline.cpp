@@ -4,6 +4,8 @@
 //   build/bench/bench_centerline [small|clinical] [runs]
 #include <sys/resource.h>
 
+#include "bench/bench_support.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -20,11 +22,7 @@ namespace {
 using namespace colonflat;
 using Eigen::Vector3d;
 
-double peak_rss_mb() {
-  rusage usage{};
-  getrusage(RUSAGE_SELF, &usage);
-  return double(usage.ru_maxrss) / 1024.0;
-}
+using colonflat::bench::peak_rss_mb;
 
 LabelVolume lumen_of(const phantom::Phantom& p) {
   LabelVolume lumen(p.labels.geometry());

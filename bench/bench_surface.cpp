@@ -4,6 +4,8 @@
 //   build/bench/bench_surface [small|clinical] [target_edge_mm] [strands]
 #include <sys/resource.h>
 
+#include "bench/bench_support.hpp"
+
 #include <chrono>
 #include <cstdio>
 #include <ctime>
@@ -21,11 +23,7 @@
 namespace {
 using namespace colonflat;
 
-double peak_rss_mb() {
-  rusage usage{};
-  getrusage(RUSAGE_SELF, &usage);
-  return double(usage.ru_maxrss) / 1024.0;
-}
+using colonflat::bench::peak_rss_mb;
 
 // Wall and process CPU seconds of `work` (CPU over all threads: on a shared machine the wall
 // time alone says little).

@@ -4,6 +4,8 @@
 //   build/bench/bench_topology [handles=10] [lattice_mm=0.46]
 #include <sys/resource.h>
 
+#include "bench/bench_support.hpp"
+
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -22,11 +24,7 @@ namespace {
 namespace fs = std::filesystem;
 using namespace colonflat;
 
-double peak_rss_mb() {
-  rusage usage{};
-  getrusage(RUSAGE_SELF, &usage);
-  return double(usage.ru_maxrss) / 1024.0;
-}
+using colonflat::bench::peak_rss_mb;
 
 double cpu_seconds() {
   rusage usage{};

@@ -3,6 +3,8 @@
 //   build/bench/bench_volume_io [small|clinical]
 #include <sys/resource.h>
 
+#include "bench/bench_support.hpp"
+
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -19,11 +21,7 @@ namespace {
 namespace fs = std::filesystem;
 using namespace colonflat;
 
-double peak_rss_mb() {
-  rusage usage{};
-  getrusage(RUSAGE_SELF, &usage);
-  return double(usage.ru_maxrss) / 1024.0;
-}
+using colonflat::bench::peak_rss_mb;
 
 void row(const char* stage, double voxels, const std::function<void()>& work) {
   const auto start = std::chrono::steady_clock::now();
