@@ -11,7 +11,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   std::vector<colonflat::cli::Command> commands = {colonflat::cli::add_phantom_command(app),
                                                    colonflat::cli::add_info_command(app),
-                                                   colonflat::cli::add_flatten_command(app)};
+                                                   colonflat::cli::add_flatten_command(app),
+                                                   colonflat::cli::add_flatten_mesh_command(app)};
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -7,6 +7,7 @@
 #include <cerrno>
 #include <cstring>
 #include <fstream>
+#include <sstream>
 
 #include "core/common/errors.hpp"
 
@@ -78,6 +79,15 @@ void publish_directory(const fs::path& tmp_dir, const fs::path& target_dir) {
                     ec.message());
   }
   fsync_path(target_dir.parent_path().empty() ? fs::path(".") : target_dir.parent_path(), true);
+}
+
+std::string read_file_bytes(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw IoError(path.string() + ": cannot open: " + std::strerror(errno));
+  std::ostringstream bytes;
+  bytes << in.rdbuf();
+  if (in.bad()) throw IoError(path.string() + ": read error");
+  return std::move(bytes).str();
 }
 
 }  // namespace colonflat

@@ -3,6 +3,7 @@
 // sibling, is flushed to disk, then renamed over the target.
 #include <filesystem>
 #include <functional>
+#include <string>
 #include <string_view>
 
 namespace colonflat {
@@ -19,6 +20,9 @@ void write_atomically_via(const std::filesystem::path& path,
 /// replaced). Throws IoError.
 void publish_directory(const std::filesystem::path& tmp_dir,
                        const std::filesystem::path& target_dir);
+
+/// The whole file's bytes. Throws IoError naming the file if it cannot be opened or read.
+std::string read_file_bytes(const std::filesystem::path& path);
 
 /// A unique temporary path next to `path` ("<name>.tmp-<pid>-<n>").
 std::filesystem::path temporary_sibling(const std::filesystem::path& path);

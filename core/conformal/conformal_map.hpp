@@ -31,9 +31,12 @@ struct ConformalOptions {
 /// whatever the meshing density).
 struct DistortionReport {
   double qc_mean = 0;  ///< area-weighted mean of K = σmax/σmin per face
-  double qc_p95 = 0, qc_max = 0;
-  size_t flipped_faces = 0;     ///< faces whose image has the opposite orientation
-  size_t degenerate_faces = 0;  ///< faces whose image has (numerically) zero area
+  double qc_p95 = 0, qc_max = 0;  ///< over the faces whose image is not degenerate
+  /// Faces whose image has the opposite orientation (among those not degenerate).
+  size_t flipped_faces = 0;
+  /// Faces whose image is under 1e-6 of their share of the rectangle, of either sign: finger tips
+  /// (stubs of cut strands, deep pockets), where a conformal map shrinks exponentially.
+  size_t degenerate_faces = 0;
   /// log((a2d/A2d)/(a3d/A3d)), A the totals: 0 where a face keeps its share of the area.
   double area_log_mean = 0, area_log_p5 = 0, area_log_p95 = 0;
   double modulus = 0;   ///< W / H
@@ -124,5 +127,13 @@ class ConformalSolver {
 /// Per-face quasi-conformal distortion, flips, area distortion, modulus and coverage of a map.
 DistortionReport measure_distortion(const SurfaceMesh& mesh, const std::vector<Eigen::Vector2d>& uv,
                                     double width, double height);
+
+/// Per vertex of `mesh` (shape: uv.size() == mesh.n_vertices()): K = σmax/σmin and the log area
+/// factor log((a2d/A2d)/(a3d/A3d)) of the faces around it, averaged weighted by 3D face area —
+/// what a distortion overlay shows. Collapsed faces count as K = 1e6 and log factor −30.
+struct VertexDistortion {
+  std::vector<float> qc, log_area;
+};
+VertexDistortion vertex_distortion(const SurfaceMesh& mesh, const std::vector<Eigen::Vector2d>& uv);
 
 }  // namespace colonflat

@@ -7,14 +7,16 @@
 #include <cmath>
 #include <limits>
 
+#include "core/common/errors.hpp"
 #include "core/conformal/parallel.hpp"
 
 namespace colonflat::conformal {
 
-namespace {
-
-// An image this much smaller than its share of the rectangle counts as collapsed.
-constexpr double kDegenerateRatio = 1e-10;
+// An image this much smaller than its share of the rectangle counts as collapsed, whatever its
+// sign: on a colon's rectangle that is below a square micrometre, invisible at any zoom, and below
+// what the float coordinates of flat-<id>.ply resolve. Such faces are the tips of fingers (the
+// stubs of cut strands, deep pockets), where a conformal map shrinks exponentially.
+constexpr double kDegenerateRatio = 1e-6;
 
 struct FaceMeasure {
   double area3d = 0, area2d = 0;  ///< area2d signed: > 0 where orientation is kept
@@ -43,6 +45,8 @@ FaceMeasure measure_face(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1,
   m.k = smin > 0 ? (sum + diff) / (sum - diff) : std::numeric_limits<double>::infinity();
   return m;
 }
+
+namespace {
 
 // The value below which `fraction` of the total weight lies: a weighted quickselect, linear
 // time (sorting two million faces would cost more than the rest of the metrics).
@@ -94,7 +98,6 @@ DistortionReport measure_distortion(const std::vector<Eigen::Vector3d>& points,
     const double ratio = (std::abs(m.area2d) / a2) / (m.area3d / a3);
     if (!(ratio > kDegenerateRatio)) {
       ++r.degenerate_faces;
-      r.qc_max = std::numeric_limits<double>::infinity();
       continue;
     }
     if (m.area2d < 0) ++r.flipped_faces;
@@ -117,8 +120,8 @@ DistortionReport measure_distortion(const std::vector<Eigen::Vector3d>& points,
 
 std::vector<char> folded_faces(const TriMesh& mesh, const HarmonicPair& pair) {
   const size_t nf = mesh.triangles.size();
-  std::vector<double> area2(nf), area3(nf);
-  double total2 = 0, total3 = 0;
+  std::vector<double> area2(nf);
+  double total2 = 0;
   for (size_t f = 0; f < nf; ++f) {
     const Triangle& t = mesh.triangles[f];
     auto image = [&](int k) {
@@ -128,15 +131,25 @@ std::vector<char> folded_faces(const TriMesh& mesh, const HarmonicPair& pair) {
     };
     const Eigen::Vector2d a = image(1), b = image(2);
     area2[f] = 0.5 * (a.x() * b.y() - a.y() * b.x());
+    total2 += area2[f];
+  }
+  // Turned-over images of visible size, and exactly collapsed ones (three corners on one
+  // boundary). Not the tiny images at the tips of fingers: refinement cannot change the conformal
+  // factor there.
+  double total3 = 0;
+  std::vector<double> area3(nf);
+  for (size_t f = 0; f < nf; ++f) {
+    const Triangle& t = mesh.triangles[f];
     area3[f] = 0.5 * (mesh.points[size_t(t[1])] - mesh.points[size_t(t[0])])
                          .cross(mesh.points[size_t(t[2])] - mesh.points[size_t(t[0])])
                          .norm();
-    total2 += area2[f];
     total3 += area3[f];
   }
   std::vector<char> folded(nf, 0);
-  for (size_t f = 0; f < nf; ++f)
-    folded[f] = !((area2[f] / total2) / (area3[f] / total3) > kDegenerateRatio);
+  for (size_t f = 0; f < nf; ++f) {
+    const double ratio = (std::abs(area2[f]) / total2) / (area3[f] / total3);
+    folded[f] = area2[f] == 0 || !std::isfinite(ratio) || (area2[f] < 0 && ratio > kDegenerateRatio);
+  }
   return folded;
 }
 
@@ -152,6 +165,55 @@ DistortionReport measure_distortion(const SurfaceMesh& mesh, const std::vector<E
   for (size_t v = 0; v < compact_uv.size(); ++v)
     compact_uv[v] = uv[size_t(arrays.source_vertex[v])];
   return conformal::measure_distortion(arrays.points, arrays.triangles, compact_uv, width, height);
+}
+
+}  // namespace colonflat
+
+namespace colonflat {
+
+VertexDistortion vertex_distortion(const SurfaceMesh& mesh,
+                                   const std::vector<Eigen::Vector2d>& uv) {
+  if (uv.size() != mesh.n_vertices())
+    throw InvalidInputError("vertex_distortion: " + std::to_string(uv.size()) + " uv for " +
+                            std::to_string(mesh.n_vertices()) + " vertices");
+  constexpr double kCollapsedK = 1e6, kCollapsedLog = -30;
+  std::vector<conformal::FaceMeasure> faces;
+  faces.reserve(mesh.n_faces());
+  double a3 = 0, a2 = 0;
+  auto point = [&](SurfaceMesh::VertexHandle v) {
+    const auto& p = mesh.point(v);
+    return Eigen::Vector3d(p[0], p[1], p[2]);
+  };
+  for (auto f : mesh.faces()) {
+    auto h = mesh.halfedge_handle(f);
+    const auto v0 = mesh.from_vertex_handle(h), v1 = mesh.to_vertex_handle(h),
+               v2 = mesh.to_vertex_handle(mesh.next_halfedge_handle(h));
+    faces.push_back(conformal::measure_face(point(v0), point(v1), point(v2), uv[size_t(v0.idx())],
+                                            uv[size_t(v1.idx())], uv[size_t(v2.idx())]));
+    a3 += faces.back().area3d;
+    a2 += faces.back().area2d;
+  }
+  std::vector<double> k(mesh.n_vertices(), 0), log_area(mesh.n_vertices(), 0),
+      weight(mesh.n_vertices(), 0);
+  size_t i = 0;
+  for (auto f : mesh.faces()) {
+    const conformal::FaceMeasure& m = faces[i++];
+    const double ratio = (m.area2d / a2) / (m.area3d / a3);
+    const bool collapsed = !(ratio > conformal::kDegenerateRatio);
+    for (auto v : mesh.fv_range(f)) {
+      const size_t j = size_t(v.idx());
+      k[j] += m.area3d * (collapsed ? kCollapsedK : std::min(m.k, kCollapsedK));
+      log_area[j] += m.area3d * (collapsed ? kCollapsedLog : std::log(ratio));
+      weight[j] += m.area3d;
+    }
+  }
+  VertexDistortion out{std::vector<float>(k.size(), 1.0f), std::vector<float>(k.size(), 0.0f)};
+  for (size_t j = 0; j < k.size(); ++j)
+    if (weight[j] > 0) {
+      out.qc[j] = float(k[j] / weight[j]);
+      out.log_area[j] = float(log_area[j] / weight[j]);
+    }
+  return out;
 }
 
 }  // namespace colonflat

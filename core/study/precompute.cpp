@@ -8,113 +8,27 @@
 #include "core/io/geometry_json.hpp"
 #include "core/io/nifti.hpp"
 #include "core/io/volume_io.hpp"
+#include "core/study/flat_mesh_file.hpp"
+#include "core/study/segment_flattening.hpp"
+#include "core/study/study_record.hpp"
 #include "core/surface/mesh_io.hpp"
 
 namespace colonflat {
 namespace fs = std::filesystem;
 using nlohmann::json;
+using namespace study_detail;
 
 namespace {
 
-// Times each stage and records it under its name, in order.
-class StageClock {
- public:
-  explicit StageClock(PrecomputeResult& result) : result_(result) {}
-  template <typename F>
-  auto run(const std::string& stage, F&& work) {
-    const auto start = std::chrono::steady_clock::now();
-    auto record = [&] {
-      const double s =
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      for (auto& [name, total] : result_.timings_s)
-        if (name == stage) return void(total += s);
-      result_.timings_s.emplace_back(stage, s);
-    };
-    if constexpr (std::is_void_v<decltype(work())>) {
-      work();
-      record();
-    } else {
-      auto value = work();
-      record();
-      return value;
-    }
-  }
-
- private:
-  PrecomputeResult& result_;
-};
-
-json handles_json(const std::vector<RemovedHandle>& handles) {
-  json out = json::array();
-  for (const auto& h : handles)
-    out.push_back({{"loop_length_mm", h.loop_length_mm},
-                   {"center_lps", point_json(h.center_lps)},
-                   {"fill_area_mm2", h.fill_area_mm2}});
-  return out;
-}
-
-json study_json(const PrecomputeResult& r, const Volume& ct, VolumeFormat format) {
-  json segments = json::array(), handles = json::array();
-  int genus_before = 0, genus_after = 0;
-  size_t vertices = 0, faces = 0;
-  double length = 0;
-  for (const auto& s : r.segments) {
-    segments.push_back(
-        {{"id", s.id},
-         {"length_mm", s.length_mm},
-         {"volume_mm3", s.volume_mm3},
-         {"flattened", s.flattened},
-         {"genus_before", s.genus_before},
-         {"genus_after", s.genus_after},
-         {"handles", handles_json(s.handles)},
-         {"vertices", s.vertices},
-         {"faces", s.faces},
-         {"annulus", s.flattened ? "annulus-" + std::to_string(s.id) + ".ply" : ""}});
-    for (const auto& h : handles_json(s.handles)) handles.push_back(h);
-    genus_before += s.genus_before;
-    genus_after += s.genus_after;
-    vertices += s.vertices;
-    faces += s.faces;
-    if (s.flattened) length += s.length_mm;
-  }
-  json timings = json::object();
-  for (const auto& [name, seconds] : r.timings_s) timings[name] = seconds;
+json ct_input_json(const Volume& ct, VolumeFormat format) {
   const StudyMetadata& m = ct.metadata();
   // Patient name and ID stay out: the study directory is served and logged; UIDs link to PACS.
-  return {{"format", "colonflat-study/1"},
-          {"frame", "DICOM patient coordinates (LPS), mm"},
-          {"input",
-           {{"format", to_string(format)},
-            {"volume", geometry_json(ct.geometry())},
-            {"modality", m.modality},
-            {"study_instance_uid", m.study_instance_uid},
-            {"series_instance_uid", m.series_instance_uid},
-            {"frame_of_reference_uid", m.frame_of_reference_uid}}},
-          {"colon_length_mm", length},
-          {"segments", segments},
-          {"genus_before", genus_before},
-          {"genus_after", genus_after},
-          {"handles", handles},
-          {"vertices", vertices},
-          {"faces", faces},
-          {"timings_s", timings},
-          {"warnings", r.warnings}};
-}
-
-json centerlines_json(const PrecomputeResult& r) {
-  json segments = json::array();
-  double total = 0;
-  for (const auto& s : r.segments) {
-    if (!s.flattened) continue;
-    json c = s.centerline.to_json();
-    c["segment_id"] = s.id;
-    segments.push_back(c);
-    total += s.length_mm;
-  }
-  return {{"format", "colonflat-centerline/1"},
-          {"frame", "LPS mm"},
-          {"total_length_mm", total},
-          {"segments", segments}};
+  return {{"format", to_string(format)},
+          {"volume", geometry_json(ct.geometry())},
+          {"modality", m.modality},
+          {"study_instance_uid", m.study_instance_uid},
+          {"series_instance_uid", m.series_instance_uid},
+          {"frame_of_reference_uid", m.frame_of_reference_uid}};
 }
 
 Volume label_volume_as_ct(const LabelVolume& labels) {
@@ -144,6 +58,7 @@ int segment_of(const Centerline& c, const LabelVolume& lumen) {
 struct SegmentSurfaces {
   SurfaceMesh closed;
   SurfaceMesh annulus;
+  SurfaceMesh::HalfedgeHandle rectum_boundary, cecum_boundary;
 };
 
 SegmentSurfaces denoise_and_open(const ColonSegmentation& seg, SegmentResult& s,
@@ -164,21 +79,45 @@ SegmentSurfaces denoise_and_open(const ColonSegmentation& seg, SegmentResult& s,
     const auto& c = s.centerline;
     const double r0 = o.end_opening_fraction * c.radii().front(),
                  r1 = o.end_opening_fraction * c.radii().back();
-    open_tube_ends(out.annulus, c.points().front(), c.points().back(), std::max(r0, r1));
+    std::tie(out.rectum_boundary, out.cecum_boundary) =
+        open_tube_ends(out.annulus, c.points().front(), c.points().back(), std::max(r0, r1));
   });
   return out;
 }
 
+// The segment's map onto its rectangle, with its cameras on the CT centerline.
+FlatMeshFile flatten(const SegmentSurfaces& surfaces, SegmentResult& s, const PrecomputeOptions& o,
+                     StageClock& clock, const ProgressFn& progress) {
+  const FlattenedSegment flat = clock.run("flatten", [&] {
+    return flatten_segment(surfaces.annulus, surfaces.rectum_boundary, surfaces.cecum_boundary,
+                           s.centerline, o.conformal, progress);
+  });
+  s.width_mm = flat.map.width;
+  s.height_mm = flat.map.height;
+  s.distortion = flat.map.distortion;
+  s.flattening = flattening_json(flat);
+  return flat_mesh_file(flat);
+}
+
+struct SegmentFiles {
+  int id = 0;
+  SurfaceMesh annulus;
+  FlatMeshFile flat;
+};
+
 void write_study(const fs::path& dir, const PrecomputeResult& r, const Volume& ct,
                  VolumeFormat format, const ColonSegmentation& seg, const SurfaceMesh& closed,
-                 const std::vector<std::pair<int, SurfaceMesh>>& annuli) {
+                 const std::vector<SegmentFiles>& files) {
   write_nifti(seg.cleansed, dir / "cleansed.nii");
   write_nifti(label_volume_as_ct(seg.lumen), dir / "lumen.nii.gz");
   write_ply(closed, dir / "surface.ply");
-  for (const auto& [id, mesh] : annuli)
-    write_ply(mesh, dir / ("annulus-" + std::to_string(id) + ".ply"));
+  for (const auto& f : files) {
+    write_ply(f.annulus, dir / ("annulus-" + std::to_string(f.id) + ".ply"));
+    write_flat_mesh(f.flat, dir / ("flat-" + std::to_string(f.id) + ".ply"));
+  }
   write_file_atomically(dir / "centerline.json", centerlines_json(r).dump() + "\n");
-  write_file_atomically(dir / "study.json", study_json(r, ct, format).dump(2) + "\n");
+  write_file_atomically(dir / "study.json",
+                        study_json(r, ct_input_json(ct, format)).dump(2) + "\n");
 }
 
 }  // namespace
@@ -209,7 +148,7 @@ PrecomputeResult run_precompute(const fs::path& input, const fs::path& study_dir
       "centerline", [&] { return extract_centerlines(seg.lumen, ids, o.centerline, progress); });
 
   SurfaceMesh all_closed;
-  std::vector<std::pair<int, SurfaceMesh>> annuli;
+  std::vector<SegmentFiles> files;
   for (const Centerline& c : centerlines) {
     SegmentResult s;
     s.id = segment_of(c, seg.lumen);
@@ -220,30 +159,23 @@ PrecomputeResult run_precompute(const fs::path& input, const fs::path& study_dir
       if (info.id == s.id) s.volume_mm3 = info.volume_mm3;
     SegmentSurfaces surfaces = denoise_and_open(seg, s, o, clock, progress);
     append_mesh(all_closed, surfaces.closed);
-    annuli.emplace_back(s.id, std::move(surfaces.annulus));
+    FlatMeshFile flat = flatten(surfaces, s, o, clock, progress);
+    files.push_back({s.id, std::move(surfaces.annulus), std::move(flat)});
     result.segments.push_back(std::move(s));
   }
   for (const auto& info : seg.segments)
     if (!info.flatten)
       result.segments.push_back(
-          {info.id, info.length_mm, info.volume_mm3, false, 0, 0, {}, 0, 0, {}});
+          {info.id, info.length_mm, info.volume_mm3, false, 0, 0, {}, 0, 0, {}, 0, 0, {}, {}});
 
   clock.run("write", [&] {
-    std::error_code ec;
-    if (!study_dir.parent_path().empty()) fs::create_directories(study_dir.parent_path(), ec);
-    const fs::path staging = temporary_sibling(study_dir);
-    fs::create_directories(staging, ec);
-    if (ec) throw IoError(staging.string() + ": cannot create: " + ec.message());
-    try {
-      write_study(staging, result, ct, format, seg, all_closed, annuli);
-      publish_directory(staging, study_dir);
-    } catch (...) {
-      fs::remove_all(staging, ec);
-      throw;
-    }
+    publish_study(study_dir, [&](const fs::path& staging) {
+      write_study(staging, result, ct, format, seg, all_closed, files);
+    });
   });
   // study.json was written before the write stage's own time was known: record it once more.
-  write_file_atomically(study_dir / "study.json", study_json(result, ct, format).dump(2) + "\n");
+  write_file_atomically(study_dir / "study.json",
+                        study_json(result, ct_input_json(ct, format)).dump(2) + "\n");
   return result;
 }
 

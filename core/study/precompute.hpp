@@ -6,8 +6,11 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "core/centerline/centerline.hpp"
 #include "core/common/progress.hpp"
+#include "core/conformal/conformal_map.hpp"
 #include "core/segmentation/segmentation.hpp"
 #include "core/surface/lumen_surface.hpp"
 #include "core/topology/handles.hpp"
@@ -19,6 +22,7 @@ struct PrecomputeOptions {
   CenterlineOptions centerline;
   SurfaceOptions surface;
   HandleRemovalOptions handles;
+  ConformalOptions conformal;  ///< height_mm is each segment's centerline length
   /// Radius of the disk removed at each end to open the tube, as a fraction of the local lumen
   /// radius at the centerline end.
   double end_opening_fraction = 0.5;
@@ -34,6 +38,9 @@ struct SegmentResult {
   std::vector<RemovedHandle> handles;
   size_t vertices = 0, faces = 0;  ///< of the denoised closed surface
   Centerline centerline;
+  double width_mm = 0, height_mm = 0;  ///< the flattened rectangle
+  DistortionReport distortion;
+  nlohmann::json flattening;  ///< study.json's record of the map (flattening_json)
 };
 
 struct PrecomputeResult {
@@ -46,6 +53,7 @@ struct PrecomputeResult {
 /// directory) and writes `study_dir`:
 ///   study.json, centerline.json, surface.ply (all closed denoised segment surfaces),
 ///   annulus-<id>.ply (each flattened segment opened at both ends, boundary 0 at the rectum),
+///   flat-<id>.ply (its conformal map onto the rectangle, flat_mesh_file.hpp),
 ///   cleansed.nii (int16 HU, uncompressed for fast loading), lumen.nii.gz (segment labels).
 /// The directory appears complete or not at all. Throws InvalidInputError, IoError,
 /// TopologyError or SolverError with the stage named.

@@ -726,14 +726,6 @@ class PlyReader {
   }
 };
 
-std::string read_file_bytes(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw IoError(path.string() + ": cannot open: " + std::strerror(errno));
-  std::ostringstream bytes;
-  bytes << in.rdbuf();
-  if (in.bad()) throw IoError(path.string() + ": read error");
-  return std::move(bytes).str();
-}
 
 // ---------------------------------------------------------------------------------------------
 // OBJ, STL, OFF through OpenMesh's readers, captured as a soup

@@ -11,5 +11,6 @@ using Command = std::function<int()>;
 Command add_phantom_command(CLI::App& app);
 Command add_info_command(CLI::App& app);
 Command add_flatten_command(CLI::App& app);
+Command add_flatten_mesh_command(CLI::App& app);
 
 }  // namespace colonflat::cli

@@ -10,7 +10,9 @@ inline std::filesystem::path small_study_dir(uint32_t seed = 1, int strands = 4,
                                              bool collapsed = false) {
   namespace fs = std::filesystem;
   const fs::path phantom = small_phantom_dir(seed, strands, collapsed);
-  const fs::path dir = phantom.string() + "-study";
+  // The suffix names the study format the cache holds: a stale cache from an older build is
+  // recomputed, not read.
+  const fs::path dir = phantom.string() + "-study-v2";
   if (fs::exists(dir / "study.json")) return dir;
   const fs::path tmp = temporary_sibling(dir);
   (void)run_precompute(phantom / "ct.nii.gz", tmp);

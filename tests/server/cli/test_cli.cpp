@@ -87,5 +87,48 @@ TEST(Cli, InfoOnBadInputsExitsNonZeroWithTheReason) {
   expect_failure(run_colonflat("info '" + (dir / "empty").string() + "'"), 2, "no DICOM files");
 }
 
+TEST(Cli, FlattenWritesTheStudyWithItsMapAndSaysHowGoodItIs) {
+  TempDir dir;
+  const fs::path phantom = testing::small_phantom_dir();
+  const auto r = run_colonflat("flatten '" + (phantom / "ct.nii.gz").string() + "' --out '" +
+                               (dir / "study").string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("rectangle"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("0 flipped faces"), std::string::npos) << r.output;
+  EXPECT_TRUE(fs::exists(dir / "study" / "flat-1.ply"));
+}
+
+TEST(Cli, FlattenMeshFlattensARealColonSurface) {
+  TempDir dir;
+  const fs::path mesh =
+      fs::path(COLONFLAT_SHARED_DATA) / "gca" / "edin00020-hepatic-flexure-small-tube.vtk";
+  const auto r = run_colonflat("flatten-mesh '" + mesh.string() + "' --out '" +
+                               (dir / "study").string() + "' --cut 0,1,0");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("0 flipped faces"), std::string::npos) << r.output;
+  std::ifstream in(dir / "study" / "study.json");
+  const auto study = nlohmann::json::parse(in);
+  EXPECT_GT(study["rectangle"]["width"].get<double>(), 0);
+  EXPECT_TRUE(fs::exists(dir / "study" / "flat-1.ply"));
+}
+
+TEST(Cli, FlattenMeshOnBadInputsExitsNonZeroWithTheReason) {
+  TempDir dir;
+  expect_failure(run_colonflat("flatten-mesh '" + (dir / "missing.vtk").string() + "' --out '" +
+                               (dir / "s").string() + "'"),
+                 3, "cannot open");
+  std::ofstream(dir / "tetra.obj")
+      << "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 3 4\nf 1 4 2\nf 2 4 3\n";
+  const auto tetra = run_colonflat("flatten-mesh '" + (dir / "tetra.obj").string() + "' --out '" +
+                                   (dir / "s").string() + "'");
+  EXPECT_NE(tetra.exit_code, 0) << tetra.output;
+  EXPECT_EQ(tetra.output.find("internal error"), std::string::npos) << tetra.output;
+  std::ofstream(dir / "notes.txt") << "hello";
+  expect_failure(run_colonflat("flatten-mesh '" + (dir / "notes.txt").string() + "' --out '" +
+                               (dir / "s").string() + "'"),
+                 2, "unsupported mesh format");
+  EXPECT_FALSE(fs::exists(dir / "s"));
+}
+
 }  // namespace
 }  // namespace colonflat

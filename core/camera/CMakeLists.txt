@@ -1,0 +1,1 @@
+colonflat_stage(camera PUBLIC colonflat_conformal colonflat_centerline)
