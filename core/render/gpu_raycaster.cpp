@@ -1,0 +1,497 @@
+#include "core/render/gpu_raycaster.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <unordered_map>
+
+#include "core/common/errors.hpp"
+#include "core/render/egl_context.hpp"
+#include "core/render/ray_uniforms.hpp"
+#include "core/render/shader_library.hpp"
+
+namespace colonflat::render::detail {
+namespace {
+
+enum class View { kFlat, kEndoluminal };
+
+// Texture units, fixed per sampler.
+constexpr GLint kVolumeUnit = 0, kCameraUnit = 1, kSkipUnit = 2;
+constexpr float kHuScale = 32767.0f;  // R16_SNORM: HU = texel · 32767
+
+struct Program {
+  GLuint id = 0;
+  std::unordered_map<std::string, GLint> locations;
+};
+
+// Binds the context for one public call and unbinds it after, so that any thread can bind it
+// next (a context is current on at most one thread).
+class ScopedCurrent {
+ public:
+  explicit ScopedCurrent(EglContext& c) : c_(c) { c_.make_current(); }
+  ~ScopedCurrent() { c_.release(); }
+  ScopedCurrent(const ScopedCurrent&) = delete;
+  ScopedCurrent& operator=(const ScopedCurrent&) = delete;
+
+ private:
+  EglContext& c_;
+};
+
+// A chunk of the output image: pixels [x0, x0 + w) × [y0, y0 + h).
+struct Chunk {
+  int x0, y0, w, h;
+};
+
+std::vector<Chunk> chunks(int width, int height, int max_side) {
+  std::vector<Chunk> out;
+  for (int y = 0; y < height; y += max_side)
+    for (int x = 0; x < width; x += max_side)
+      out.push_back({x, y, std::min(max_side, width - x), std::min(max_side, height - y)});
+  return out;
+}
+
+}  // namespace
+
+struct GpuRayCaster::Impl {
+  EglContext context;
+  GlApi gl;
+  std::filesystem::path shader_dir;
+  int chunk_px = 2048;
+  std::string device;
+  std::map<std::pair<View, RenderMode>, Program> programs;
+
+  GLuint volume_tex = 0, skip_tex = 0, camera_buffer = 0, camera_tex = 0;
+  GLuint vertex_buffer = 0, index_buffer = 0, flat_vao = 0, empty_vao = 0;
+  std::map<std::string, GLuint> scalar_buffers;
+  GLuint fbo = 0, colour_rb = 0, depth_rb = 0;
+  int fbo_w = 0, fbo_h = 0;
+  int camera_count = 0;
+  bool skip_valid = false;
+  float skip_threshold = 0;
+  std::vector<uint32_t> faces, indices;  // per-chunk scratch
+
+  Impl(const std::filesystem::path& dir, int max_chunk) : shader_dir(dir) {
+    ScopedCurrent current(context);
+    std::string error;
+    if (!gl.load(context.egl(), error)) throw Error(error);
+    device = "OpenGL " + gl_string(GL_VERSION) + ", " + gl_string(GL_RENDERER) + ", " +
+             context.platform();
+    chunk_px = std::min(max_chunk, std::min(get_int(GL_MAX_RENDERBUFFER_SIZE), max_viewport()));
+    create_objects();
+    program(View::kFlat, RenderMode::kEndoluminal);
+    program(View::kEndoluminal, RenderMode::kEndoluminal);
+    check("initialisation");
+  }
+
+  ~Impl() {
+    try {
+      ScopedCurrent current(context);
+      for (auto& [key, p] : programs) gl.glDeleteProgram(p.id);
+      for (auto& [name, b] : scalar_buffers) gl.glDeleteBuffers(1, &b);
+      const GLuint textures[] = {volume_tex, skip_tex, camera_tex};
+      gl.glDeleteTextures(3, textures);
+      const GLuint buffers[] = {camera_buffer, vertex_buffer, index_buffer};
+      gl.glDeleteBuffers(3, buffers);
+      const GLuint vaos[] = {flat_vao, empty_vao};
+      gl.glDeleteVertexArrays(2, vaos);
+      const GLuint rbs[] = {colour_rb, depth_rb};
+      gl.glDeleteRenderbuffers(2, rbs);
+      gl.glDeleteFramebuffers(1, &fbo);
+    } catch (const Error&) {  // the context is gone with its objects anyway
+    }
+  }
+
+  // --- GL helpers -----------------------------------------------------------------------------
+
+  std::string gl_string(GLenum name) const {
+    const GLubyte* s = gl.glGetString(name);
+    return s ? reinterpret_cast<const char*>(s) : "?";
+  }
+
+  GLint get_int(GLenum name) const {
+    GLint v = 0;
+    gl.glGetIntegerv(name, &v);
+    return v;
+  }
+
+  int max_viewport() const {
+    GLint dims[2] = {0, 0};
+    gl.glGetIntegerv(GL_MAX_VIEWPORT_DIMS, dims);
+    return std::min(dims[0], dims[1]);
+  }
+
+  void check(const std::string& what) const {
+    const GLenum e = gl.glGetError();
+    if (e == GL_NO_ERROR) return;
+    while (gl.glGetError() != GL_NO_ERROR) {
+    }
+    const std::string name = e == GL_OUT_OF_MEMORY       ? "GL_OUT_OF_MEMORY"
+                             : e == GL_INVALID_VALUE     ? "GL_INVALID_VALUE"
+                             : e == GL_INVALID_OPERATION ? "GL_INVALID_OPERATION"
+                                                         : "GL error " + std::to_string(e);
+    throw Error("OpenGL " + name + " during " + what);
+  }
+
+  void create_objects() {
+    GLuint t[3], b[3], v[2];
+    gl.glGenTextures(3, t);
+    volume_tex = t[0], skip_tex = t[1], camera_tex = t[2];
+    gl.glGenBuffers(3, b);
+    camera_buffer = b[0], vertex_buffer = b[1], index_buffer = b[2];
+    gl.glGenVertexArrays(2, v);
+    flat_vao = v[0], empty_vao = v[1];
+    gl.glGenFramebuffers(1, &fbo);
+    GLuint rb[2];
+    gl.glGenRenderbuffers(2, rb);
+    colour_rb = rb[0], depth_rb = rb[1];
+  }
+
+  // --- programs -----------------------------------------------------------------------------
+
+  GLuint compile(GLenum stage, const std::string& name, RenderMode mode) {
+    const ShaderSource src = load_shader(shader_dir, name, {"MODE " + std::to_string(int(mode))});
+    const GLuint s = gl.glCreateShader(stage);
+    const char* text = src.text.c_str();
+    gl.glShaderSource(s, 1, &text, nullptr);
+    gl.glCompileShader(s);
+    GLint ok = 0;
+    gl.glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
+    if (ok) return s;
+    std::string log(4096, '\0');
+    GLsizei n = 0;
+    gl.glGetShaderInfoLog(s, GLsizei(log.size()), &n, log.data());
+    gl.glDeleteShader(s);
+    std::string files;
+    for (size_t k = 0; k < src.files.size(); ++k)
+      files += (k ? ", " : "") + std::to_string(k) + " = " + src.files[k];
+    throw Error("shader " + name + " does not compile (source strings: " + files +
+                "): " + log.substr(0, size_t(n)));
+  }
+
+  Program& program(View view, RenderMode mode) {
+    const auto key = std::make_pair(view, mode);
+    if (auto it = programs.find(key); it != programs.end()) return it->second;
+    const bool flat = view == View::kFlat;
+    const GLuint vs =
+        compile(GL_VERTEX_SHADER, flat ? "flat_tile.vert.glsl" : "fullscreen.vert.glsl", mode);
+    const GLuint fs =
+        compile(GL_FRAGMENT_SHADER, flat ? "flat_tile.frag.glsl" : "endoluminal.frag.glsl", mode);
+    Program p;
+    p.id = gl.glCreateProgram();
+    gl.glAttachShader(p.id, vs);
+    gl.glAttachShader(p.id, fs);
+    gl.glLinkProgram(p.id);
+    gl.glDeleteShader(vs);
+    gl.glDeleteShader(fs);
+    GLint ok = 0;
+    gl.glGetProgramiv(p.id, GL_LINK_STATUS, &ok);
+    if (!ok) {
+      std::string log(4096, '\0');
+      GLsizei n = 0;
+      gl.glGetProgramInfoLog(p.id, GLsizei(log.size()), &n, log.data());
+      gl.glDeleteProgram(p.id);
+      throw Error("shader program does not link: " + log.substr(0, size_t(n)));
+    }
+    return programs.emplace(key, std::move(p)).first->second;
+  }
+
+  GLint location(Program& p, const char* name) {
+    auto it = p.locations.find(name);
+    if (it == p.locations.end())
+      it = p.locations.emplace(name, gl.glGetUniformLocation(p.id, name)).first;
+    return it->second;
+  }
+
+  void set(Program& p, const char* n, float v) { gl.glUniform1f(location(p, n), v); }
+  void set(Program& p, const char* n, int v) { gl.glUniform1i(location(p, n), v); }
+  void set(Program& p, const char* n, const Eigen::Vector2f& v) {
+    gl.glUniform2f(location(p, n), v.x(), v.y());
+  }
+  void set(Program& p, const char* n, const Eigen::Vector3f& v) {
+    gl.glUniform3f(location(p, n), v.x(), v.y(), v.z());
+  }
+  void set(Program& p, const char* n, const Eigen::Vector3i& v) {
+    gl.glUniform3i(location(p, n), v.x(), v.y(), v.z());
+  }
+  void set(Program& p, const char* n, const std::array<float, 4>& v) {
+    gl.glUniform4f(location(p, n), v[0], v[1], v[2], v[3]);
+  }
+  void set(Program& p, const char* n, const Eigen::Matrix4f& m) {
+    gl.glUniformMatrix4fv(location(p, n), 1, GL_FALSE, m.data());  // column-major, as GLSL
+  }
+
+  void set_shading(Program& p, const ShadeUniforms& u) {
+    set(p, "u_volume", kVolumeUnit);
+    set(p, "u_lps_to_tex", u.lps_to_tex);
+    set(p, "u_threshold", u.threshold);
+    set(p, "u_gradient_step", u.gradient_step);
+    set(p, "u_curvature_step", u.curvature_step);
+    set(p, "u_bisection_steps", u.bisection_steps);
+    set(p, "u_ambient", u.ambient);
+    set(p, "u_diffuse", u.diffuse);
+    set(p, "u_specular", u.specular);
+    set(p, "u_shininess", u.shininess);
+    set(p, "u_tissue_rgb", u.tissue_rgb);
+    set(p, "u_tagged_rgb", u.tagged_rgb);
+    set(p, "u_tagged_hu", u.tagged_hu);
+    set(p, "u_biopsy_depth", u.biopsy_depth);
+    set(p, "u_biopsy_samples", u.biopsy_samples);
+    set(p, "u_biopsy_hu", u.biopsy_hu);
+    set(p, "u_curvature_range", u.curvature_range);
+  }
+
+  // --- scene upload -------------------------------------------------------------------------
+
+  void upload_volume(const Volume& ct) {
+    const auto& d = ct.dims();
+    const GLint max3d = get_int(GL_MAX_3D_TEXTURE_SIZE);
+    if (d[0] > max3d || d[1] > max3d || d[2] > max3d)
+      throw Error("the CT (" + std::to_string(d[0]) + "×" + std::to_string(d[1]) + "×" +
+                  std::to_string(d[2]) + ") exceeds the GPU's 3D texture size " +
+                  std::to_string(max3d));
+    gl.glActiveTexture(GL_TEXTURE0 + kVolumeUnit);
+    gl.glBindTexture(GL_TEXTURE_3D, volume_tex);
+    gl.glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    gl.glTexImage3D(GL_TEXTURE_3D, 0, GL_R16_SNORM, GLsizei(d[0]), GLsizei(d[1]), GLsizei(d[2]), 0,
+                    GL_RED, GL_SHORT, ct.voxels().data());
+    gl.glTexParameteri(GL_TEXTURE_3D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+    gl.glTexParameteri(GL_TEXTURE_3D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    for (const GLenum wrap : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R})
+      gl.glTexParameteri(GL_TEXTURE_3D, wrap, GL_CLAMP_TO_BORDER);
+    const float air = -1024.0f / kHuScale;  // the CPU reference's border too
+    const float border[4] = {air, air, air, air};
+    gl.glTexParameterfv(GL_TEXTURE_3D, GL_TEXTURE_BORDER_COLOR, border);
+    check("the CT upload");
+  }
+
+  void upload_camera_path(const Points3f& path) {
+    if (path.rows() > get_int(GL_MAX_TEXTURE_BUFFER_SIZE))
+      throw Error("the camera path has more samples than the GPU's buffer texture holds");
+    std::vector<float> rgba(size_t(path.rows()) * 4, 1.0f);
+    for (Eigen::Index i = 0; i < path.rows(); ++i)
+      for (int a = 0; a < 3; ++a) rgba[size_t(i) * 4 + a] = path(i, a);
+    gl.glBindBuffer(GL_TEXTURE_BUFFER, camera_buffer);
+    gl.glBufferData(GL_TEXTURE_BUFFER, GLsizeiptr(rgba.size() * sizeof(float)), rgba.data(),
+                    GL_STATIC_DRAW);
+    gl.glActiveTexture(GL_TEXTURE0 + kCameraUnit);
+    gl.glBindTexture(GL_TEXTURE_BUFFER, camera_tex);
+    gl.glTexBuffer(GL_TEXTURE_BUFFER, GL_RGBA32F, camera_buffer);
+    camera_count = int(path.rows());
+    check("the camera path upload");
+  }
+
+  void upload_mesh(const FlatMesh& mesh) {
+    const Eigen::Index nv = mesh.positions.rows();
+    std::vector<float> interleaved(size_t(nv) * 6);  // u, v, x, y, z, s
+    for (Eigen::Index i = 0; i < nv; ++i) {
+      float* o = interleaved.data() + size_t(i) * 6;
+      o[0] = mesh.uv(i, 0), o[1] = mesh.uv(i, 1);
+      o[2] = mesh.positions(i, 0), o[3] = mesh.positions(i, 1), o[4] = mesh.positions(i, 2);
+      o[5] = mesh.camera_s[i];
+    }
+    gl.glBindVertexArray(flat_vao);
+    gl.glBindBuffer(GL_ARRAY_BUFFER, vertex_buffer);
+    gl.glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(interleaved.size() * sizeof(float)),
+                    interleaved.data(), GL_STATIC_DRAW);
+    const GLsizei stride = 6 * sizeof(float);
+    const auto offset = [](size_t floats) { return reinterpret_cast<void*>(floats * 4); };
+    gl.glVertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, stride, offset(0));
+    gl.glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, stride, offset(2));
+    gl.glVertexAttribPointer(2, 1, GL_FLOAT, GL_FALSE, stride, offset(5));
+    for (GLuint a = 0; a < 3; ++a) gl.glEnableVertexAttribArray(a);
+    gl.glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, index_buffer);  // VAO state
+    for (auto& [name, b] : scalar_buffers) gl.glDeleteBuffers(1, &b);
+    scalar_buffers.clear();
+    for (const auto& [name, values] : mesh.scalars) {
+      GLuint b = 0;
+      gl.glGenBuffers(1, &b);
+      gl.glBindBuffer(GL_ARRAY_BUFFER, b);
+      gl.glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(values.size() * sizeof(float)), values.data(),
+                      GL_STATIC_DRAW);
+      scalar_buffers[name] = b;
+    }
+    gl.glBindVertexArray(0);
+    check("the mesh upload");
+  }
+
+  void upload_skip(PreparedScene& scene, float threshold) {
+    if (skip_valid && skip_threshold == threshold) return;
+    const std::vector<uint8_t>& skip = scene.skip_for(threshold);
+    const Eigen::Vector3i n = scene.blocks.dims;
+    gl.glActiveTexture(GL_TEXTURE0 + kSkipUnit);
+    gl.glBindTexture(GL_TEXTURE_3D, skip_tex);
+    gl.glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    gl.glTexImage3D(GL_TEXTURE_3D, 0, GL_R8UI, n[0], n[1], n[2], 0, GL_RED_INTEGER,
+                    GL_UNSIGNED_BYTE, skip.data());
+    gl.glTexParameteri(GL_TEXTURE_3D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);  // integer texture
+    gl.glTexParameteri(GL_TEXTURE_3D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    check("the skip grid upload");
+    skip_valid = true;
+    skip_threshold = threshold;
+  }
+
+  // --- drawing ------------------------------------------------------------------------------
+
+  // Binds an FBO of at least w × h: RGBA8 colour, and an R32F depth-in-mm attachment if asked.
+  void bind_target(int w, int h) {
+    if (w > fbo_w || h > fbo_h) {
+      fbo_w = std::max(fbo_w, w);
+      fbo_h = std::max(fbo_h, h);
+      gl.glBindRenderbuffer(GL_RENDERBUFFER, colour_rb);
+      gl.glRenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, fbo_w, fbo_h);
+      gl.glBindRenderbuffer(GL_RENDERBUFFER, depth_rb);
+      gl.glRenderbufferStorage(GL_RENDERBUFFER, GL_R32F, fbo_w, fbo_h);
+      gl.glBindFramebuffer(GL_FRAMEBUFFER, fbo);
+      gl.glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER,
+                                   colour_rb);
+      gl.glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT1, GL_RENDERBUFFER, depth_rb);
+      if (gl.glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+        throw Error("the render target " + std::to_string(fbo_w) + "×" + std::to_string(fbo_h) +
+                    " is incomplete");
+      check("the render target allocation");
+    }
+    gl.glBindFramebuffer(GL_FRAMEBUFFER, fbo);
+    const GLenum draw[2] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
+    gl.glDrawBuffers(2, draw);
+    gl.glViewport(0, 0, w, h);
+  }
+
+  // Reads the chunk's attachment into `dst` (the whole image's row-major buffer of width `row`).
+  void read_back(GLenum attachment, GLenum format, GLenum type, const Chunk& c, int row,
+                 void* dst) {
+    gl.glReadBuffer(attachment);
+    gl.glPixelStorei(GL_PACK_ALIGNMENT, 1);
+    gl.glPixelStorei(GL_PACK_ROW_LENGTH, row);
+    gl.glReadPixels(0, 0, c.w, c.h, format, type, dst);
+    gl.glPixelStorei(GL_PACK_ROW_LENGTH, 0);
+  }
+
+  void bind_overlay(const FlatRequest& r) {
+    gl.glBindVertexArray(flat_vao);
+    if (r.mode == RenderMode::kDistortion) {
+      gl.glBindBuffer(GL_ARRAY_BUFFER, scalar_buffers.at(r.shading.overlay));
+      gl.glVertexAttribPointer(3, 1, GL_FLOAT, GL_FALSE, sizeof(float), nullptr);
+      gl.glEnableVertexAttribArray(3);
+    } else {
+      gl.glDisableVertexAttribArray(3);
+      gl.glVertexAttrib1f(3, 0.0f);
+    }
+  }
+
+  void draw_flat_chunk(Program& p, const PreparedScene& scene, const FlatRequest& r,
+                       const Chunk& c) {
+    const double du = (r.u1 - r.u0) / r.width, dv = (r.v1 - r.v0) / r.height;
+    const double u0 = r.u0 + c.x0 * du, u1 = u0 + c.w * du;
+    const double v0 = r.v0 + c.y0 * dv, v1 = v0 + c.h * dv;
+    scene.grid.faces_in_region(u0, u1, v0, v1, faces);
+    if (faces.empty()) return;
+    indices.resize(faces.size() * 3);
+    const Faces& f = scene.scene->mesh.faces;
+    for (size_t k = 0; k < faces.size(); ++k)
+      for (int j = 0; j < 3; ++j) indices[k * 3 + j] = uint32_t(f(faces[k], j));
+    gl.glBufferData(GL_ELEMENT_ARRAY_BUFFER, GLsizeiptr(indices.size() * sizeof(uint32_t)),
+                    indices.data(), GL_STREAM_DRAW);
+    gl.glUniform4f(location(p, "u_region"), float(u0), float(v0), float(1.0 / (u1 - u0)),
+                   float(1.0 / (v1 - v0)));
+    gl.glDrawElements(GL_TRIANGLES, GLsizei(indices.size()), GL_UNSIGNED_INT, nullptr);
+  }
+
+  RgbaImage render_flat(PreparedScene& scene, const FlatRequest& r) {
+    Program& p = program(View::kFlat, r.mode);
+    gl.glUseProgram(p.id);
+    const ShadeUniforms su = make_shade_uniforms(scene, r.shading, r.mode);
+    const FlatUniforms fu = make_flat_uniforms(scene, r);
+    set_shading(p, su);
+    set(p, "u_camera_path", kCameraUnit);
+    set(p, "u_camera_count", camera_count);
+    set(p, "u_search_back", fu.search_back);
+    set(p, "u_search_step", fu.search_step);
+    set(p, "u_back_steps", fu.back_steps);
+    set(p, "u_forward_steps", fu.forward_steps);
+    set(p, "u_overlay_map", fu.overlay_map);
+    bind_overlay(r);
+    RgbaImage image(r.width, r.height);
+    for (const Chunk& c : chunks(r.width, r.height, chunk_px)) {
+      bind_target(c.w, c.h);
+      gl.glClearBufferfv(GL_COLOR, 0, su.background.data());
+      draw_flat_chunk(p, scene, r, c);
+      read_back(GL_COLOR_ATTACHMENT0, GL_RGBA, GL_UNSIGNED_BYTE, c, r.width, image.at(c.x0, c.y0));
+    }
+    gl.glBindVertexArray(0);
+    check("a flat render");
+    return image;
+  }
+
+  EndoluminalImage render_endoluminal(PreparedScene& scene, const EndoluminalRequest& r) {
+    Program& p = program(View::kEndoluminal, r.mode);
+    const ShadeUniforms su = make_shade_uniforms(scene, r.shading, r.mode);
+    upload_skip(scene, su.threshold);
+    const EndoUniforms eu = make_endo_uniforms(r);
+    gl.glUseProgram(p.id);
+    set_shading(p, su);
+    set(p, "u_skip", kSkipUnit);
+    set(p, "u_skip_dims", scene.blocks.dims);
+    set(p, "u_block", float(scene.blocks.block));
+    set(p, "u_dims", scene.frame.dims);
+    set(p, "u_lps_to_index", scene.frame.lps_to_index);
+    set(p, "u_eye", eu.eye);
+    set(p, "u_forward", eu.forward);
+    set(p, "u_right", eu.right);
+    set(p, "u_up", eu.up);
+    set(p, "u_size", eu.size);
+    set(p, "u_step", eu.step);
+    set(p, "u_max_distance", eu.max_distance);
+    set(p, "u_max_iterations", eu.max_iterations);
+    set(p, "u_background", su.background);
+    gl.glBindVertexArray(empty_vao);
+    EndoluminalImage out;
+    out.image = RgbaImage(r.width, r.height);
+    out.depth_mm.resize(size_t(r.width) * r.height);
+    const float no_hit[4] = {-1.0f, -1.0f, -1.0f, -1.0f};
+    for (const Chunk& c : chunks(r.width, r.height, chunk_px)) {
+      bind_target(c.w, c.h);
+      gl.glClearBufferfv(GL_COLOR, 0, su.background.data());
+      gl.glClearBufferfv(GL_COLOR, 1, no_hit);
+      gl.glUniform2f(location(p, "u_offset"), float(c.x0), float(c.y0));
+      gl.glDrawArrays(GL_TRIANGLES, 0, 3);
+      read_back(GL_COLOR_ATTACHMENT0, GL_RGBA, GL_UNSIGNED_BYTE, c, r.width,
+                out.image.at(c.x0, c.y0));
+      read_back(GL_COLOR_ATTACHMENT1, GL_RED, GL_FLOAT, c, r.width,
+                out.depth_mm.data() + size_t(c.y0) * r.width + c.x0);
+    }
+    gl.glBindVertexArray(0);
+    check("an endoluminal render");
+    for (float& d : out.depth_mm)
+      if (d < 0.0f) d = std::numeric_limits<float>::infinity();
+    return out;
+  }
+};
+
+GpuRayCaster::GpuRayCaster(const std::filesystem::path& shader_dir, int max_chunk_px)
+    : impl_(std::make_unique<Impl>(shader_dir, max_chunk_px)) {}
+
+GpuRayCaster::~GpuRayCaster() = default;
+
+void GpuRayCaster::upload(const PreparedScene& scene) {
+  ScopedCurrent current(impl_->context);
+  impl_->skip_valid = false;
+  impl_->upload_volume(*scene.scene->ct);
+  impl_->upload_camera_path(scene.scene->camera_path);
+  impl_->upload_mesh(scene.scene->mesh);
+}
+
+RgbaImage GpuRayCaster::render_flat(PreparedScene& scene, const FlatRequest& request) {
+  ScopedCurrent current(impl_->context);
+  return impl_->render_flat(scene, request);
+}
+
+EndoluminalImage GpuRayCaster::render_endoluminal(PreparedScene& scene,
+                                                  const EndoluminalRequest& request) {
+  ScopedCurrent current(impl_->context);
+  return impl_->render_endoluminal(scene, request);
+}
+
+const std::string& GpuRayCaster::device() const { return impl_->device; }
+
+}  // namespace colonflat::render::detail
