@@ -9,10 +9,10 @@
 int main(int argc, char** argv) {
   CLI::App app{"colonflat: conformal virtual colon flattening of CT colonography"};
   app.require_subcommand(1);
-  std::vector<colonflat::cli::Command> commands = {colonflat::cli::add_phantom_command(app),
-                                                   colonflat::cli::add_info_command(app),
-                                                   colonflat::cli::add_flatten_command(app),
-                                                   colonflat::cli::add_flatten_mesh_command(app)};
+  std::vector<colonflat::cli::Command> commands = {
+      colonflat::cli::add_phantom_command(app), colonflat::cli::add_info_command(app),
+      colonflat::cli::add_flatten_command(app), colonflat::cli::add_flatten_mesh_command(app),
+      colonflat::cli::add_render_command(app)};
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

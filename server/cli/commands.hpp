@@ -12,5 +12,6 @@ Command add_phantom_command(CLI::App& app);
 Command add_info_command(CLI::App& app);
 Command add_flatten_command(CLI::App& app);
 Command add_flatten_mesh_command(CLI::App& app);
+Command add_render_command(CLI::App& app);
 
 }  // namespace colonflat::cli

@@ -1,0 +1,104 @@
+#include "core/study/study_scene.hpp"
+
+#include <cmath>
+
+#include "core/common/atomic_file.hpp"
+#include "core/common/errors.hpp"
+#include "core/io/nifti.hpp"
+#include "core/study/flat_mesh_file.hpp"
+
+namespace colonflat {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+json read_json_file(const fs::path& path) {
+  const std::string text = read_file_bytes(path);
+  try {
+    return json::parse(text);
+  } catch (const json::exception& e) {
+    throw InvalidInputError(path.string() + ": not valid JSON: " + e.what());
+  }
+}
+
+// Rows at s = 0, 1, 2, … mm (the last at the end if the length is not whole).
+render::Points3f camera_path(const Centerline& c) {
+  const int rows = int(std::floor(c.length_mm())) + 1;
+  render::Points3f path(rows, 3);
+  for (int i = 0; i < rows; ++i) path.row(i) = c.point_at(double(i)).cast<float>().transpose();
+  return path;
+}
+
+Centerline centerline_of(const json& centerlines, int id, const fs::path& dir) {
+  for (const auto& c : centerlines.value("segments", json::array()))
+    if (c.value("segment_id", -1) == id) return Centerline::from_json(c);
+  throw InvalidInputError((dir / "centerline.json").string() + ": no centerline for segment " +
+                          std::to_string(id));
+}
+
+}  // namespace
+
+render::FlatMesh render_mesh(const FlatMeshFile& f) {
+  render::FlatMesh m;
+  const Eigen::Index n = Eigen::Index(f.position_lps.size());
+  m.positions.resize(n, 3);
+  m.uv.resize(n, 2);
+  m.camera_s.resize(n);
+  Eigen::VectorXf k(n), log_area(n);
+  for (Eigen::Index v = 0; v < n; ++v) {
+    m.positions.row(v) = f.position_lps[size_t(v)].transpose();
+    m.uv.row(v) = f.uv[size_t(v)].transpose();
+    m.camera_s[v] = f.arclength_mm[size_t(v)];
+    k[v] = f.qc[size_t(v)];
+    log_area[v] = f.log_area[size_t(v)];
+  }
+  m.faces.resize(Eigen::Index(f.triangles.size()), 3);
+  for (size_t t = 0; t < f.triangles.size(); ++t)
+    for (int c = 0; c < 3; ++c) m.faces(Eigen::Index(t), c) = f.triangles[t][size_t(c)];
+  m.width_mm = f.width_mm;
+  m.height_mm = f.height_mm;
+  m.scalars["K"] = std::move(k);
+  m.scalars["log_area"] = std::move(log_area);
+  return m;
+}
+
+const StudySegmentView& StudyView::segment(int id) const {
+  for (const auto& s : segments)
+    if (s.id == id) return s;
+  throw InvalidInputError(dir.string() + ": no flattened segment " + std::to_string(id));
+}
+
+StudyView open_study(const fs::path& dir) {
+  StudyView view;
+  view.dir = dir;
+  if (!fs::is_regular_file(dir / "study.json"))
+    throw InvalidInputError(dir.string() + ": not a colonflat study (no study.json)");
+  view.record = read_json_file(dir / "study.json");
+  if (view.record.value("format", "") != "colonflat-study/1")
+    throw InvalidInputError((dir / "study.json").string() + ": not a colonflat-study/1 record");
+  if (!fs::is_regular_file(dir / "cleansed.nii"))
+    throw InvalidInputError(dir.string() +
+                            ": the study has no CT (cleansed.nii); a study made from a mesh alone "
+                            "cannot be ray cast");
+  view.ct = std::make_shared<const Volume>(read_nifti(dir / "cleansed.nii"));
+  const json centerlines = read_json_file(dir / "centerline.json");
+  for (const auto& s : view.record.value("segments", json::array())) {
+    if (!s.value("flattened", false)) continue;
+    StudySegmentView seg;
+    seg.id = s.value("id", 0);
+    seg.centerline = centerline_of(centerlines, seg.id, dir);
+    auto scene = std::make_shared<render::RenderScene>();
+    scene->ct = view.ct;
+    scene->mesh = render_mesh(read_flat_mesh(dir / s.value("flat", "")));
+    scene->camera_path = camera_path(seg.centerline);
+    seg.locator = std::make_shared<const render::WallLocator>(scene);  // validates the scene
+    seg.scene = std::move(scene);
+    view.segments.push_back(std::move(seg));
+  }
+  if (view.segments.empty())
+    throw InvalidInputError((dir / "study.json").string() + ": no flattened segment");
+  return view;
+}
+
+}  // namespace colonflat

@@ -1,0 +1,42 @@
+#pragma once
+// A study directory opened for viewing: per flattened segment, the render scene (cleansed CT,
+// flat mesh, camera path) and the locator that links the rectangle to the body. What the
+// server keeps per study and `colonflat render` uses once.
+#include <filesystem>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <vector>
+
+#include "core/centerline/centerline.hpp"
+#include "core/render/render_scene.hpp"
+#include "core/render/wall_locator.hpp"
+#include "core/study/flat_mesh_file.hpp"
+
+namespace colonflat {
+
+struct StudySegmentView {
+  int id = 0;
+  Centerline centerline;
+  std::shared_ptr<const render::RenderScene> scene;
+  std::shared_ptr<const render::WallLocator> locator;
+};
+
+struct StudyView {
+  std::filesystem::path dir;
+  nlohmann::json record;                   ///< study.json
+  std::shared_ptr<const Volume> ct;        ///< cleansed.nii, shared by the segments' scenes
+  std::vector<StudySegmentView> segments;  ///< the flattened ones, rectum → cecum
+  [[nodiscard]] const StudySegmentView& segment(int id) const;  ///< InvalidInputError if absent
+};
+
+/// Opens `dir` as written by run_precompute: study.json, centerline.json, cleansed.nii and each
+/// flattened segment's flat-<id>.ply. The camera path is the segment's centerline resampled at
+/// exactly 1 mm. Throws IoError if a file cannot be read, InvalidInputError if the directory is
+/// not a colonflat study, has no CT (a flatten-mesh study cannot be ray cast) or its files
+/// disagree (sizes, the rectangle, a centerline for each flattened segment).
+StudyView open_study(const std::filesystem::path& dir);
+
+/// The segment's flat mesh as the renderer takes it (per-vertex "K" and "log_area" overlays).
+render::FlatMesh render_mesh(const FlatMeshFile& file);
+
+}  // namespace colonflat

@@ -1,0 +1,98 @@
+// colonflat render: the flattened colon (or a region of it) as one image file.
+#include <cmath>
+#include <fstream>
+#include <iostream>
+
+#include "core/common/atomic_file.hpp"
+#include "core/common/errors.hpp"
+#include "core/render/image_encoding.hpp"
+#include "core/render/renderer.hpp"
+#include "core/study/study_scene.hpp"
+#include "server/cli/commands.hpp"
+
+namespace colonflat::cli {
+
+namespace {
+
+struct RenderArgs {
+  std::string study, out, mode = "endoluminal", backend = "auto";
+  std::vector<double> region;
+  int width = 512, height = 0, segment = 0, quality = 90;
+};
+
+render::Backend parse_backend(const std::string& name) {
+  if (name == "auto") return render::Backend::kAuto;
+  if (name == "gpu") return render::Backend::kGpu;
+  if (name == "cpu") return render::Backend::kCpu;
+  throw InvalidInputError("--backend must be auto, gpu or cpu, not '" + name + "'");
+}
+
+// The request for the region at `width` pixels around; rows keep the columns' mm per pixel
+// unless --height is given.
+render::FlatRequest flat_request(const RenderArgs& a, const render::RenderScene& scene) {
+  render::FlatRequest r;
+  if (a.region.empty()) {
+    r.u1 = scene.mesh.width_mm;
+    r.v1 = scene.mesh.height_mm;
+  } else if (a.region.size() == 4) {
+    r.u0 = a.region[0], r.v0 = a.region[1], r.u1 = a.region[2], r.v1 = a.region[3];
+  } else {
+    throw InvalidInputError("--region needs four numbers u0,v0,u1,v1 (mm)");
+  }
+  if (!(r.u1 > r.u0) || !(r.v1 > r.v0))
+    throw InvalidInputError("--region must have u0 < u1 and v0 < v1");
+  r.width = a.width;
+  r.height = a.height > 0 ? a.height : int(std::lround(a.width * (r.v1 - r.v0) / (r.u1 - r.u0)));
+  r.mode = render::parse_render_mode(a.mode);
+  if (r.mode == render::RenderMode::kDistortion) r.shading.overlay = "log_area";
+  return r;
+}
+
+}  // namespace
+
+Command add_render_command(CLI::App& app) {
+  auto args = std::make_shared<RenderArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "render", "Render the flattened colon of a study (ray cast per pixel) to an image file");
+  cmd->add_option("study", args->study, "Study directory written by `colonflat flatten`")
+      ->required();
+  cmd->add_option("--out", args->out, "Image file: .png, .jpg or .webp")->required();
+  cmd->add_option("--width", args->width, "Pixels around the colon (default 512)");
+  cmd->add_option("--height", args->height,
+                  "Pixels along the colon (default: the width's mm per pixel)");
+  cmd->add_option("--mode", args->mode,
+                  "endoluminal (default), translucent, curvature, distortion");
+  cmd->add_option("--region", args->region, "Part of the rectangle, u0,v0,u1,v1 in mm")
+      ->delimiter(',')
+      ->expected(4);
+  cmd->add_option("--segment", args->segment, "Segment id (default: the first flattened one)");
+  cmd->add_option("--quality", args->quality, "JPEG / WebP quality 1-100 (default 90)");
+  cmd->add_option("--backend", args->backend, "auto (default), gpu or cpu");
+  return [cmd, args]() -> int {
+    if (!*cmd) return -1;
+    const render::ImageFormat format =
+        render::parse_image_format(std::filesystem::path(args->out).extension().string().substr(
+            std::min<size_t>(1, std::filesystem::path(args->out).extension().string().size())));
+    const StudyView study = open_study(args->study);
+    const StudySegmentView& seg =
+        args->segment > 0 ? study.segment(args->segment) : study.segments.front();
+    const render::FlatRequest request = flat_request(*args, *seg.scene);
+    render::RendererOptions options;
+    options.backend = parse_backend(args->backend);
+    render::Renderer renderer(options);
+    renderer.set_scene(seg.scene);
+    const render::RgbaImage image = renderer.render_flat(request);
+    render::EncodeOptions encode;
+    encode.quality = args->quality;
+    const std::vector<uint8_t> bytes = render::encode_image(image, format, encode);
+    write_file_atomically(
+        args->out, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+    std::cout << "rendered segment " << seg.id << ", " << request.width << " x " << request.height
+              << " px of u " << request.u0 << "-" << request.u1 << ", v " << request.v0 << "-"
+              << request.v1 << " mm (" << render::to_string(request.mode) << ") on "
+              << renderer.device() << " to " << args->out << "\n";
+    return 0;
+  };
+}
+
+}  // namespace colonflat::cli
