@@ -7,15 +7,20 @@
 // true centerline — a tube at the local lumen radius, u = W·θ/2π around (θ in a rotation-
 // minimising frame), v = arc length — and the centerline as the camera path.
 //   build/bench/bench_render [clinical|small] [tiles]
+// or, on a real study (its own conformal flat mesh and centerline; adds the view that
+// bench/compare_vtk_raycast.py --from-centerline STUDY_DIR --at 300 renders with VTK):
+//   build/bench/bench_render STUDY_DIR [tiles]
 #include <sys/resource.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <numbers>
+#include <optional>
 #include <random>
 #include <string>
 #include <thread>
@@ -24,6 +29,7 @@
 #include "core/phantom/phantom.hpp"
 #include "core/render/image_encoding.hpp"
 #include "core/render/renderer.hpp"
+#include "core/study/study_scene.hpp"
 
 namespace {
 using namespace colonflat;
@@ -237,21 +243,47 @@ void bench_endoluminal(render::Renderer& renderer, const render::RenderScene& sc
 
 }  // namespace
 
+// The scene of a real study, and the VTK comparison's view: centerline sample `at` looking at
+// the sample 21 mm further (compare_vtk_raycast.py --at 300 --ahead 20 picks the same).
+std::shared_ptr<const render::RenderScene> study_scene(const std::string& dir,
+                                                       render::EndoluminalRequest& vtk_view) {
+  const StudyView study = open_study(dir);
+  const StudySegmentView& seg = study.segments.front();
+  const auto& points = seg.centerline.points();
+  const size_t at = std::min<size_t>(300, points.size() - 22);
+  vtk_view.camera_lps = points[at];
+  vtk_view.target_lps = points[at + 21];
+  vtk_view.fov_deg = 90;
+  vtk_view.mark_target = false;
+  std::printf("render benchmark: study %s, CT %lldx%lldx%lld, %u threads\n", dir.c_str(),
+              (long long)study.ct->dims()[0], (long long)study.ct->dims()[1],
+              (long long)study.ct->dims()[2], std::thread::hardware_concurrency());
+  return seg.scene;
+}
+
 int main(int argc, char** argv) {
-  phantom::PhantomOptions options;
-  options.size = phantom::parse_phantom_size(argc > 1 ? argv[1] : "clinical");
+  const std::string what = argc > 1 ? argv[1] : "clinical";
   const int tiles = argc > 2 ? std::max(5, std::stoi(argv[2])) : 40;
-  auto start = Clock::now();
-  const phantom::Phantom p = phantom::generate_phantom(options);
-  const auto& d = p.ct.dims();
-  std::printf("render benchmark: %s phantom %lldx%lldx%lld generated in %.1f s, %u threads\n",
-              phantom::to_string(options.size).c_str(), (long long)d[0], (long long)d[1],
-              (long long)d[2], seconds_since(start), std::thread::hardware_concurrency());
-  std::shared_ptr<render::RenderScene> scene;
-  const double build = timed([&] { scene = tube_scene(p); }).wall;
-  std::printf("scene: %lld vertices, %lld faces, W × H = %.1f × %.1f mm, built in %.2f s\n",
+  std::shared_ptr<const render::RenderScene> scene;
+  std::optional<render::EndoluminalRequest> vtk_view;
+  if (std::filesystem::is_directory(what)) {
+    vtk_view.emplace();
+    scene = study_scene(what, *vtk_view);
+  } else {
+    phantom::PhantomOptions options;
+    options.size = phantom::parse_phantom_size(what);
+    auto start = Clock::now();
+    const phantom::Phantom p = phantom::generate_phantom(options);
+    const auto& d = p.ct.dims();
+    std::printf("render benchmark: %s phantom %lldx%lldx%lld generated in %.1f s, %u threads\n",
+                phantom::to_string(options.size).c_str(), (long long)d[0], (long long)d[1],
+                (long long)d[2], seconds_since(start), std::thread::hardware_concurrency());
+    const double build = timed([&] { scene = tube_scene(p); }).wall;
+    std::printf("synthetic tube scene built in %.2f s\n", build);
+  }
+  std::printf("scene: %lld vertices, %lld faces, W × H = %.1f × %.1f mm\n",
               (long long)scene->mesh.positions.rows(), (long long)scene->mesh.faces.rows(),
-              scene->mesh.width_mm, scene->mesh.height_mm, build);
+              scene->mesh.width_mm, scene->mesh.height_mm);
 
   std::unique_ptr<render::Renderer> gpu;
   const Time context = timed([&] { gpu = std::make_unique<render::Renderer>(); });
@@ -264,6 +296,12 @@ int main(int argc, char** argv) {
   bench_modes(*gpu, *scene, std::max(5, tiles / 3), "");
   bench_full_image(*gpu, *scene);
   bench_endoluminal(*gpu, *scene, 10, "");
+  if (vtk_view) {
+    std::vector<Time> same;
+    for (int i = 0; i < 10; ++i)
+      same.push_back(timed([&] { (void)gpu->render_endoluminal(*vtk_view); }));
+    row("endoluminal 512², VTK comparison's view (median of 10)", median(same), 512.0 * 512.0);
+  }
 
   render::RendererOptions cpu_options;
   cpu_options.backend = render::Backend::kCpu;

@@ -4,7 +4,10 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "core/common/atomic_file.hpp"
 #include "core/io/nifti.hpp"
+#include "core/render/image_encoding.hpp"
+#include "tests/support/study_cache.hpp"
 #include "tests/support/phantom_cache.hpp"
 #include "tests/support/run_command.hpp"
 #include "tests/support/temp_dir.hpp"
@@ -128,6 +131,42 @@ TEST(Cli, FlattenMeshOnBadInputsExitsNonZeroWithTheReason) {
                                (dir / "s").string() + "'"),
                  2, "unsupported mesh format");
   EXPECT_FALSE(fs::exists(dir / "s"));
+}
+
+TEST(Cli, RenderWritesTheFlattenedImageAndRegionsOfIt) {
+  TempDir dir;
+  const fs::path study = testing::small_study_dir();
+  const auto whole = run_colonflat("render '" + study.string() + "' --out '" +
+                                   (dir / "flat.png").string() + "' --width 64 --backend cpu");
+  ASSERT_EQ(whole.exit_code, 0) << whole.output;
+  const auto bytes = read_file_bytes(dir / "flat.png");
+  const render::RgbaImage image = render::decode_image(
+      std::span<const uint8_t>(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size()));
+  EXPECT_EQ(image.width, 64);
+  EXPECT_GT(image.height, 64 * 5);  // the colon is ~10× longer than around
+  const auto region = run_colonflat("render '" + study.string() + "' --out '" +
+                                    (dir / "part.jpg").string() +
+                                    "' --region 0,100,50,150 --width 100 --mode translucent");
+  ASSERT_EQ(region.exit_code, 0) << region.output;
+  EXPECT_TRUE(fs::exists(dir / "part.jpg"));
+}
+
+TEST(Cli, RenderRefusesBadRequestsSayingWhy) {
+  TempDir dir;
+  const fs::path study = testing::small_study_dir();
+  const std::string out = " --out '" + (dir / "x.png").string() + "'";
+  expect_failure(run_colonflat("render '" + study.string() + "'" + out + " --region 0,0,9999,10"),
+                 2, "outside the rectangle");
+  expect_failure(run_colonflat("render '" + study.string() + "'" + out + " --mode sepia"), 2,
+                 "sepia");
+  expect_failure(run_colonflat("render '" + study.string() + "'" + out + " --width 0"), 2,
+                 "output size");
+  expect_failure(run_colonflat("render '" + study.string() + "' --out '" +
+                               (dir / "x.gif").string() + "'"),
+                 2, "gif");
+  expect_failure(run_colonflat("render '" + dir.path().string() + "'" + out), 2,
+                 "not a colonflat study");
+  EXPECT_FALSE(fs::exists(dir / "x.png"));
 }
 
 }  // namespace
