@@ -10,5 +10,7 @@ if [[ "${COLONFLAT_SKIP_SANITIZERS:-0}" != 1 ]]; then
   ./scripts/build.sh asan
   export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1
   export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+  # OpenImageIO's PNG reader leaks one error string on a corrupt file (see the file): not ours.
+  export LSAN_OPTIONS=suppressions=$PWD/tests/core/render/lsan.supp
   ctest --test-dir build-asan --output-on-failure -j "$(nproc)" -L unit
 fi
