@@ -20,13 +20,6 @@ struct RenderArgs {
   int width = 512, height = 0, segment = 0, quality = 90;
 };
 
-render::Backend parse_backend(const std::string& name) {
-  if (name == "auto") return render::Backend::kAuto;
-  if (name == "gpu") return render::Backend::kGpu;
-  if (name == "cpu") return render::Backend::kCpu;
-  throw InvalidInputError("--backend must be auto, gpu or cpu, not '" + name + "'");
-}
-
 // The request for the region at `width` pixels around; rows keep the columns' mm per pixel
 // unless --height is given.
 render::FlatRequest flat_request(const RenderArgs& a, const render::RenderScene& scene) {
@@ -50,6 +43,24 @@ render::FlatRequest flat_request(const RenderArgs& a, const render::RenderScene&
 
 }  // namespace
 
+render::Backend parse_backend(const std::string& name) {
+  if (name == "auto") return render::Backend::kAuto;
+  if (name == "gpu") return render::Backend::kGpu;
+  if (name == "cpu") return render::Backend::kCpu;
+  throw InvalidInputError("--backend must be auto, gpu or cpu, not '" + name + "'");
+}
+
+void write_image(const std::filesystem::path& path, const render::RgbaImage& image, int quality) {
+  std::string ext = path.extension().string();
+  if (!ext.empty()) ext.erase(0, 1);
+  render::EncodeOptions encode;
+  encode.quality = quality;
+  const std::vector<uint8_t> bytes =
+      render::encode_image(image, render::parse_image_format(ext), encode);
+  write_file_atomically(
+      path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+}
+
 Command add_render_command(CLI::App& app) {
   auto args = std::make_shared<RenderArgs>();
   CLI::App* cmd = app.add_subcommand(
@@ -70,9 +81,8 @@ Command add_render_command(CLI::App& app) {
   cmd->add_option("--backend", args->backend, "auto (default), gpu or cpu");
   return [cmd, args]() -> int {
     if (!*cmd) return -1;
-    const render::ImageFormat format =
-        render::parse_image_format(std::filesystem::path(args->out).extension().string().substr(
-            std::min<size_t>(1, std::filesystem::path(args->out).extension().string().size())));
+    std::string ext = std::filesystem::path(args->out).extension().string();
+    (void)render::parse_image_format(ext.empty() ? ext : ext.substr(1));  // before the work
     const StudyView study = open_study(args->study);
     const StudySegmentView& seg =
         args->segment > 0 ? study.segment(args->segment) : study.segments.front();
@@ -82,11 +92,7 @@ Command add_render_command(CLI::App& app) {
     render::Renderer renderer(options);
     renderer.set_scene(seg.scene);
     const render::RgbaImage image = renderer.render_flat(request);
-    render::EncodeOptions encode;
-    encode.quality = args->quality;
-    const std::vector<uint8_t> bytes = render::encode_image(image, format, encode);
-    write_file_atomically(
-        args->out, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+    write_image(args->out, image, args->quality);
     std::cout << "rendered segment " << seg.id << ", " << request.width << " x " << request.height
               << " px of u " << request.u0 << "-" << request.u1 << ", v " << request.v0 << "-"
               << request.v1 << " mm (" << render::to_string(request.mode) << ") on "

@@ -7,9 +7,9 @@
 #include "core/common/atomic_file.hpp"
 #include "core/io/nifti.hpp"
 #include "core/render/image_encoding.hpp"
-#include "tests/support/study_cache.hpp"
 #include "tests/support/phantom_cache.hpp"
 #include "tests/support/run_command.hpp"
+#include "tests/support/study_cache.hpp"
 #include "tests/support/temp_dir.hpp"
 #include "tests/support/volumes.hpp"
 
@@ -144,9 +144,9 @@ TEST(Cli, RenderWritesTheFlattenedImageAndRegionsOfIt) {
       std::span<const uint8_t>(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size()));
   EXPECT_EQ(image.width, 64);
   EXPECT_GT(image.height, 64 * 5);  // the colon is ~10× longer than around
-  const auto region = run_colonflat("render '" + study.string() + "' --out '" +
-                                    (dir / "part.jpg").string() +
-                                    "' --region 0,100,50,150 --width 100 --mode translucent");
+  const auto region =
+      run_colonflat("render '" + study.string() + "' --out '" + (dir / "part.jpg").string() +
+                    "' --region 0,100,50,150 --width 100 --mode translucent");
   ASSERT_EQ(region.exit_code, 0) << region.output;
   EXPECT_TRUE(fs::exists(dir / "part.jpg"));
 }
@@ -161,12 +161,48 @@ TEST(Cli, RenderRefusesBadRequestsSayingWhy) {
                  "sepia");
   expect_failure(run_colonflat("render '" + study.string() + "'" + out + " --width 0"), 2,
                  "output size");
-  expect_failure(run_colonflat("render '" + study.string() + "' --out '" +
-                               (dir / "x.gif").string() + "'"),
-                 2, "gif");
+  expect_failure(
+      run_colonflat("render '" + study.string() + "' --out '" + (dir / "x.gif").string() + "'"), 2,
+      "gif");
   expect_failure(run_colonflat("render '" + dir.path().string() + "'" + out), 2,
                  "not a colonflat study");
   EXPECT_FALSE(fs::exists(dir / "x.png"));
+}
+
+TEST(Cli, ViewsWritesTheLinkedViewsOfAPolypAndItsLink) {
+  TempDir dir;
+  const fs::path study = testing::small_study_dir();
+  std::ifstream in(testing::small_phantom_dir() / "truth.json");
+  const auto truth = nlohmann::json::parse(in);
+  const auto& polyp = truth["polyps"][0];
+  const auto c = polyp["center_lps"];
+  const std::string lps = std::to_string(c[0].get<double>()) + "," +
+                          std::to_string(c[1].get<double>()) + "," +
+                          std::to_string(c[2].get<double>());
+  const auto r = run_colonflat("views '" + study.string() + "' --lps " + lps + " --out '" +
+                               (dir / "v").string() + "' --window lung --backend cpu");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const char* f : {"endoluminal.png", "axial.png", "coronal.png", "sagittal.png",
+                        "overview.png", "point.json"})
+    EXPECT_TRUE(fs::exists(dir / "v" / f)) << f;
+  std::ifstream link_in(dir / "v" / "point.json");
+  const auto link = nlohmann::json::parse(link_in);
+  const Eigen::Vector3d at(link["position_lps"][0], link["position_lps"][1],
+                           link["position_lps"][2]);
+  const Eigen::Vector3d centre(c[0], c[1], c[2]);
+  EXPECT_LT((at - centre).norm(), polyp["radius_mm"].get<double>() + 1.0);
+  // And from the rectangle: the same point's (u, v) leads to the same views.
+  const std::string uv = std::to_string(link["uv"][0].get<double>()) + "," +
+                         std::to_string(link["uv"][1].get<double>());
+  const auto again = run_colonflat("views '" + study.string() + "' --at " + uv + " --out '" +
+                                   (dir / "w").string() + "' --backend cpu");
+  ASSERT_EQ(again.exit_code, 0) << again.output;
+  expect_failure(
+      run_colonflat("views '" + study.string() + "' --out '" + (dir / "x").string() + "'"), 2,
+      "exactly one of");
+  expect_failure(run_colonflat("views '" + study.string() + "' --at 1,1 --window sepia --out '" +
+                               (dir / "x").string() + "'"),
+                 2, "sepia");
 }
 
 }  // namespace
