@@ -1,5 +1,16 @@
-# The application layer: the colonflat executable (CLI subcommands; later the HTTP service).
+# The application layer: HTTP service, jobs, storage and the CLI, as a library (tested by
+# tests/server/) and the colonflat executable around it. Holds no geometry: it calls core/.
 file(GLOB_RECURSE APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-add_executable(colonflat ${APP_SOURCES})
-target_link_libraries(colonflat PRIVATE colonflat_core CLI11::CLI11)
+list(REMOVE_ITEM APP_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
+add_library(colonflat_app STATIC ${APP_SOURCES})
+target_include_directories(colonflat_app PUBLIC ${PROJECT_SOURCE_DIR})
+# Debian's cpp-httplib is a compiled library: its pkg-config flags must be used as they are, or
+# our view of its classes differs from the library's (see ../shared/REFERENCE.md).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+find_package(SQLite3 REQUIRED)
+target_link_libraries(colonflat_app PUBLIC colonflat_core CLI11::CLI11 PkgConfig::HTTPLIB
+  SQLite::SQLite3 Threads::Threads)
+add_executable(colonflat main.cpp)
+target_link_libraries(colonflat PRIVATE colonflat_app)
 set_target_properties(colonflat PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

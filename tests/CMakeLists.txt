@@ -36,7 +36,12 @@ file(GLOB SERVER_DIRS LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/server/*
 foreach(dir ${SERVER_DIRS})
   if(IS_DIRECTORY ${dir})
     get_filename_component(part ${dir} NAME)
-    colonflat_test_binary(test_server_${part} ${dir} integration colonflat_core)
+    # cli and http start real processes and servers; the other parts are plain unit tests.
+    set(label unit)
+    if(part STREQUAL "cli" OR part STREQUAL "http")
+      set(label integration)
+    endif()
+    colonflat_test_binary(test_server_${part} ${dir} ${label} colonflat_app)
     if(TARGET test_server_${part})
       add_dependencies(test_server_${part} colonflat)  # these tests run the executable
     endif()

@@ -93,9 +93,12 @@ AxisPath axis_voxel_path(const SegmentField& field, int id, double voxel_mm,
     path.open_dfb.push_back(field.open_dfb(n));
     closed.push_back(field.closed_dfb(n));
   }
-  const auto [first, last] =
+  // A pair, not a structured binding: lambdas capture those only from Clang 16 on.
+  const auto kept =
       trim_end_bulbs(path.points, closed, std::max(5.0, 3 * voxel_mm), 0.5 * voxel_mm);
-  const auto keep = [&](auto& v) { v = {v.begin() + long(first), v.begin() + long(last) + 1}; };
+  const auto keep = [&](auto& v) {
+    v = {v.begin() + long(kept.first), v.begin() + long(kept.second) + 1};
+  };
   keep(path.points), keep(path.open_dfb);
   return path;
 }

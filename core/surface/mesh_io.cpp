@@ -241,7 +241,7 @@ class Cursor {
     if (pos_ >= data_.size()) fail("unexpected end of file in the header");
     const size_t end = std::min(data_.find('\n', pos_), data_.size());
     std::string_view line(data_.data() + pos_, end - pos_);
-    pos_ = end + 1;
+    pos_ = std::min(end + 1, data_.size());  // a last line without newline ends at the end
     while (!line.empty() && std::isspace(static_cast<unsigned char>(line.back())))
       line.remove_suffix(1);
     return line;
@@ -615,7 +615,7 @@ class PlyReader {
         read_vertices(e, soup);
       else if (e.name == "face")
         read_faces(e, soup);
-      else
+      else if (!e.properties.empty())  // rows without properties hold no bytes: nothing to skip
         for (int64_t i = 0; i < e.count; ++i)
           read_row(
               e, i, [](size_t, double) {}, [](size_t, size_t) {});
@@ -725,7 +725,6 @@ class PlyReader {
     }
   }
 };
-
 
 // ---------------------------------------------------------------------------------------------
 // OBJ, STL, OFF through OpenMesh's readers, captured as a soup

@@ -1,14 +1,15 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets with clang (ASan + UBSan + coverage) in build-fuzz/ and runs each
 # for N seconds from a seed corpus written by the library's own writers.
-#   tests/fuzz/run.sh [SECONDS_PER_TARGET=60] [TARGET...]      targets: nifti metaimage
+#   tests/fuzz/run.sh [SECONDS_PER_TARGET=60] [TARGET...]
+# targets: nifti metaimage vtk ply flat_mesh (all of them by default); JOBS=N build jobs (2).
 # Crashes land in build-fuzz/fuzz/artifacts/<target>/; reproduce with
 #   build-fuzz/tests/fuzz/fuzz_<target> <artifact file>
 set -euo pipefail
 seconds=${1:-60}
 shift || true
 targets=("$@")
-[[ ${#targets[@]} -gt 0 ]] || targets=(nifti metaimage)
+[[ ${#targets[@]} -gt 0 ]] || targets=(nifti metaimage vtk ply flat_mesh)
 
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
 build=$root/build-fuzz
@@ -26,7 +27,8 @@ for t in "${targets[@]}"; do
   mkdir -p "$corpus" "$artifacts"
   "$build/tests/fuzz/fuzz_seeds" "$t" "$corpus"
   echo "== fuzz_$t for ${seconds}s (corpus $corpus)"
-  # -rss_limit_mb: the targets read with small VolumeLimits, so 2 GiB means a reader bug.
+  # -rss_limit_mb: the volume targets read with small VolumeLimits and the mesh readers check
+  # counts against the file size, so 2 GiB means a reader bug.
   if ! "$build/tests/fuzz/fuzz_$t" -max_total_time="$seconds" -rss_limit_mb=2048 \
       -timeout=10 -max_len=65536 -print_final_stats=1 -artifact_prefix="$artifacts/" \
       "$corpus"; then

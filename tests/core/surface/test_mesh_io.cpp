@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <bit>
+#include <chrono>
 #include <fstream>
 
 #include "core/common/errors.hpp"
@@ -324,6 +325,20 @@ TEST(ReadMesh, PlyAsciiWithExtraPropertiesAndElements) {
   EXPECT_EQ(mesh.n_faces(), 12u);
   EXPECT_EQ(boundary_halfedges(mesh), 0u);
   EXPECT_TRUE(outward(mesh));
+}
+
+// Found by tests/fuzz (fuzz_ply): rows of an element without properties hold no bytes, so a huge
+// count is nothing to read, not two billion empty rows to step through (a libFuzzer timeout).
+TEST(ReadMesh, PlyElementWithoutPropertiesCostsNothing) {
+  TempDir dir;
+  write_text(dir / "empty_rows.ply",
+             "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+             "property float z\nelement junk 2147483647\nelement face 1\n"
+             "property list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+  const auto start = std::chrono::steady_clock::now();
+  const SurfaceMesh mesh = read_mesh(dir / "empty_rows.ply");
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(5));
+  EXPECT_EQ(mesh.n_faces(), 1u);
 }
 
 TEST(ReadMesh, PlyBigEndianBinary) {

@@ -1,0 +1,54 @@
+// colonflat serve: the rendering service over HTTP until SIGTERM or SIGINT.
+#include <csignal>
+#include <iostream>
+#include <thread>
+
+#include "server/cli/commands.hpp"
+#include "server/http/service.hpp"
+
+namespace colonflat::cli {
+
+namespace {
+
+server::Service* running = nullptr;
+
+void on_signal(int) {
+  if (running) running->stop();  // httplib's stop only closes the listening socket: signal-safe
+}
+
+}  // namespace
+
+Command add_serve_command(CLI::App& app) {
+  auto config = std::make_shared<server::ServiceConfig>();
+  auto import_root = std::make_shared<std::string>();
+  CLI::App* cmd =
+      app.add_subcommand("serve", "Serve studies: precompute jobs, IIIF tiles, linked views");
+  cmd->add_option("--data", config->data_dir,
+                  "Data directory: the study store and every study's files")
+      ->required();
+  cmd->add_option("--host", config->host, "Address to bind (default 127.0.0.1: loopback only)");
+  cmd->add_option("--port", config->port, "Port (default 8080; 0: any free port, printed)");
+  cmd->add_option("--import-root", *import_root, "Directory JSON {\"path\"} imports may read from");
+  cmd->add_option("--workers", config->job_workers, "Concurrent precompute jobs (default 1)");
+  cmd->add_option("--backend", config->render_backend, "Renderer: auto (default), gpu or cpu");
+  return [cmd, config, import_root]() -> int {
+    if (!*cmd) return -1;
+    config->import_root = *import_root;
+    server::Service service(*config);
+    if (!service.bind()) {
+      std::cerr << "colonflat serve: cannot bind " << config->host << ":" << config->port << "\n";
+      return 3;
+    }
+    running = &service;
+    std::signal(SIGTERM, on_signal);
+    std::signal(SIGINT, on_signal);
+    std::cout << "colonflat serve: listening on http://" << config->host << ":" << service.port()
+              << "/ (data " << config->data_dir.string() << ")" << std::endl;
+    service.serve();
+    running = nullptr;
+    std::cout << "colonflat serve: stopped" << std::endl;
+    return 0;
+  };
+}
+
+}  // namespace colonflat::cli

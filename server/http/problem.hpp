@@ -1,0 +1,40 @@
+#pragma once
+// Errors as RFC 9457 problem details (application/problem+json): the HTTP status says what kind,
+// `detail` says what, where and why. core/ throws its typed errors; the service adds its own.
+#include <httplib.h>
+
+#include <exception>
+#include <stdexcept>
+#include <string>
+
+namespace colonflat::server {
+
+/// An error the service raises itself, with its HTTP status.
+class HttpError : public std::runtime_error {
+ public:
+  HttpError(int status, const std::string& detail) : std::runtime_error(detail), status_(status) {}
+  [[nodiscard]] int status() const { return status_; }
+
+ private:
+  int status_;
+};
+
+struct NotFound : HttpError {
+  explicit NotFound(const std::string& d) : HttpError(404, d) {}
+};
+struct Conflict : HttpError {
+  explicit Conflict(const std::string& d) : HttpError(409, d) {}
+};
+struct Forbidden : HttpError {
+  explicit Forbidden(const std::string& d) : HttpError(403, d) {}
+};
+
+/// Writes the problem for status and detail.
+void send_problem(httplib::Response& res, int status, const std::string& detail);
+
+/// The problem for an exception: HttpError and IiifError their status, InvalidInputError 400,
+/// TopologyError and SolverError 422, std::bad_alloc 503, IoError and anything else 500 (the
+/// detail of an unexpected exception is logged, not sent).
+void send_problem_for(httplib::Response& res, std::exception_ptr error);
+
+}  // namespace colonflat::server

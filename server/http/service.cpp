@@ -1,0 +1,443 @@
+#include "server/http/service.hpp"
+
+#include <chrono>
+#include <cstring>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <mutex>
+#include <nlohmann/json.hpp>
+
+#include "core/common/atomic_file.hpp"
+#include "core/common/errors.hpp"
+#include "core/io/volume_io.hpp"
+#include "core/render/image_encoding.hpp"
+#include "core/render/renderer.hpp"
+#include "core/study/linked_views.hpp"
+#include "core/study/study_scene.hpp"
+#include "server/http/iiif.hpp"
+#include "server/http/problem.hpp"
+#include "server/jobs/job_runner.hpp"
+#include "server/store/study_store.hpp"
+
+// After every Eigen header: httplib.h brings <resolv.h>, whose _res macro breaks Eigen.
+#include <httplib.h>
+
+namespace colonflat::server {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+constexpr int kIiifFullHeight = 16384;  // ≥ 4× the paper's 4000 pixels along the colon
+const std::vector<std::string> kRenderQualities = {"endoluminal", "translucent", "curvature",
+                                                   "distortion"};
+
+// A study opened for viewing: its scenes and one renderer (its context and upload are kept).
+struct OpenStudy {
+  std::shared_ptr<const StudyView> view;
+  std::unique_ptr<render::Renderer> renderer;
+  int64_t full_width = 0, full_height = kIiifFullHeight;
+};
+
+json record_json(const StudyRecord& r, const StudyStore& store) {
+  json j = {{"id", r.id},
+            {"status", to_string(r.status)},
+            {"stage", r.stage},
+            {"progress", r.progress},
+            {"error", r.error},
+            {"created_ms", r.created_ms},
+            {"updated_ms", r.updated_ms},
+            {"url", "/api/v1/studies/" + r.id},
+            {"iiif", "/iiif/3/" + r.id + "/info.json"}};
+  if (r.status == StudyStatus::kReady) {
+    try {
+      const json study = json::parse(read_file_bytes(store.study_dir(r.id) / "study.json"));
+      for (const char* key : {"colon_length_mm", "rectangle", "distortion", "segments",
+                              "genus_before", "genus_after", "timings_s", "warnings"})
+        if (study.contains(key)) j[key] = study[key];
+    } catch (const std::exception&) {
+      j["error"] = "study.json unreadable";
+    }
+  }
+  return j;
+}
+
+double number_param(const httplib::Request& req, const char* name) {
+  if (!req.has_param(name))
+    throw InvalidInputError(std::string("missing query parameter '") + name + "'");
+  const std::string text = req.get_param_value(name);
+  size_t used = 0;
+  double v = 0;
+  try {
+    v = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != text.size() || !std::isfinite(v))
+    throw InvalidInputError(std::string("query parameter '") + name + "' is not a number: '" +
+                            text + "'");
+  return v;
+}
+
+double number_param_or(const httplib::Request& req, const char* name, double fallback) {
+  return req.has_param(name) ? number_param(req, name) : fallback;
+}
+
+void send_image(httplib::Response& res, const render::RgbaImage& image,
+                render::ImageFormat format) {
+  const std::vector<uint8_t> bytes = render::encode_image(image, format);
+  res.set_content(std::string(bytes.begin(), bytes.end()), render::mime_type(format));
+}
+
+void send_json(httplib::Response& res, const json& body, int status = 200) {
+  res.status = status;
+  res.set_content(body.dump(), "application/json");
+}
+
+}  // namespace
+
+struct Service::Impl {
+  ServiceConfig config;
+  StudyStore store;
+  JobRunner jobs;
+  httplib::Server http;
+  std::mutex open_mutex, render_mutex;
+  std::map<std::string, std::shared_ptr<OpenStudy>> open;
+
+  explicit Impl(ServiceConfig c)
+      : config(std::move(c)), store(config.data_dir), jobs(store, config.job_workers) {
+    for (const auto& id : store.recover()) jobs.enqueue(id);
+    routes();
+  }
+
+  // The study's viewing state, opened on first use; Error if it is not ready.
+  std::shared_ptr<OpenStudy> opened(const std::string& id) {
+    const auto record = store.get(id);
+    if (!record) throw NotFound("no study '" + id + "'");
+    if (record->status != StudyStatus::kReady)
+      throw Conflict("study '" + id + "' is " + to_string(record->status) + ", not ready");
+    std::lock_guard lock(open_mutex);
+    if (auto it = open.find(id); it != open.end()) return it->second;
+    auto s = std::make_shared<OpenStudy>();
+    s->view = std::make_shared<const StudyView>(open_study(store.study_dir(id)));
+    render::RendererOptions options;
+    options.backend = config.render_backend == "cpu"   ? render::Backend::kCpu
+                      : config.render_backend == "gpu" ? render::Backend::kGpu
+                                                       : render::Backend::kAuto;
+    s->renderer = std::make_unique<render::Renderer>(options);
+    const auto& mesh = s->view->segments.front().scene->mesh;
+    s->renderer->set_scene(s->view->segments.front().scene);
+    s->full_width =
+        std::max<int64_t>(1, std::llround(kIiifFullHeight * mesh.width_mm / mesh.height_mm));
+    open[id] = s;
+    return s;
+  }
+
+  const StudySegmentView& segment(const OpenStudy& s) { return s.view->segments.front(); }
+
+  render::WallPoint point_at_uv(const OpenStudy& s, const httplib::Request& req) {
+    const double u = number_param(req, "u"), v = number_param(req, "v");
+    const auto p = segment(s).locator->at_uv(u, v);
+    if (!p)
+      throw NotFound("no wall is shown at (u, v) = (" + std::to_string(u) + ", " +
+                     std::to_string(v) + ") mm");
+    return *p;
+  }
+
+  void routes() {
+    http.set_exception_handler([](const httplib::Request&, httplib::Response& res,
+                                  std::exception_ptr ep) { send_problem_for(res, ep); });
+    http.Get("/healthz", [](const httplib::Request&, httplib::Response& res) {
+      res.set_content("ok\n", "text/plain");
+    });
+    http.Get("/readyz", [](const httplib::Request&, httplib::Response& res) {
+      res.set_content("ready\n", "text/plain");
+    });
+    http.Get("/api/v1/studies", [this](const httplib::Request&, httplib::Response& res) {
+      json list = json::array();
+      for (const auto& r : store.list()) list.push_back(record_json(r, store));
+      send_json(res, {{"studies", list}});
+    });
+    http.Post("/api/v1/studies", [this](const httplib::Request& req, httplib::Response& res) {
+      create_study(req, res);
+    });
+    const std::string study = R"(/api/v1/studies/([0-9a-f]{16}))";
+    http.Get(study, [this](const httplib::Request& req, httplib::Response& res) {
+      const auto r = store.get(req.matches[1]);
+      if (!r) throw NotFound("no study '" + std::string(req.matches[1]) + "'");
+      send_json(res, record_json(*r, store));
+    });
+    http.Delete(study, [this](const httplib::Request& req, httplib::Response& res) {
+      const std::string id = req.matches[1];
+      jobs.cancel(id);
+      {
+        std::lock_guard lock(open_mutex);
+        open.erase(id);
+      }
+      if (!store.remove(id)) throw NotFound("no study '" + id + "'");
+      res.status = 204;
+    });
+    http.Post(study + "/cancel", [this](const httplib::Request& req, httplib::Response& res) {
+      if (!jobs.cancel(req.matches[1]))
+        throw Conflict("study '" + std::string(req.matches[1]) + "' has no job to cancel");
+      send_json(res, record_json(*store.get(req.matches[1]), store), 202);
+    });
+    http.Get(study + "/events",
+             [this](const httplib::Request& req, httplib::Response& res) { events(req, res); });
+    http.Get(study + "/study", [this](const httplib::Request& req, httplib::Response& res) {
+      send_file(req, res, "study.json", "application/json");
+    });
+    http.Get(study + "/centerline", [this](const httplib::Request& req, httplib::Response& res) {
+      send_file(req, res, "centerline.json", "application/json");
+    });
+    http.Get(study + "/mesh", [this](const httplib::Request& req, httplib::Response& res) {
+      const std::string kind = req.has_param("kind") ? req.get_param_value("kind") : "flat";
+      if (kind != "flat" && kind != "surface")
+        throw InvalidInputError("kind must be flat or surface, not '" + kind + "'");
+      const auto s = opened(req.matches[1]);
+      send_file(
+          req, res,
+          kind == "surface" ? "surface.ply" : "flat-" + std::to_string(segment(*s).id) + ".ply",
+          "application/octet-stream");
+    });
+    http.Get(study + "/map", [this](const httplib::Request& req, httplib::Response& res) {
+      const auto s = opened(req.matches[1]);
+      const render::WallPoint p = point_at_uv(*s, req);
+      json j = wall_point_json(p);
+      j["point_lps"] = j["position_lps"];
+      j["arclength_mm"] = p.camera_s_mm;
+      send_json(res, j);
+    });
+    http.Get(study + "/locate", [this](const httplib::Request& req, httplib::Response& res) {
+      const auto s = opened(req.matches[1]);
+      const render::WallPoint p = segment(*s).locator->nearest(
+          {number_param(req, "x"), number_param(req, "y"), number_param(req, "z")});
+      json j = wall_point_json(p);
+      j["u"] = p.uv.x();
+      j["v"] = p.uv.y();
+      send_json(res, j);
+    });
+    http.Get(study + "/view3d", [this](const httplib::Request& req, httplib::Response& res) {
+      const auto s = opened(req.matches[1]);
+      LinkedViewOptions o;
+      o.fov_deg = number_param_or(req, "fov", 90);
+      render::EndoluminalRequest r = endoluminal_at(*segment(*s).scene, point_at_uv(*s, req), o);
+      r.width = int(number_param_or(req, "width", 512));
+      r.height = int(number_param_or(req, "height", 512));
+      if (req.has_param("mode")) r.mode = render::parse_render_mode(req.get_param_value("mode"));
+      std::lock_guard lock(render_mutex);
+      send_image(res, s->renderer->render_endoluminal(r).image, render::ImageFormat::kPng);
+    });
+    http.Get(study + "/mpr", [this](const httplib::Request& req, httplib::Response& res) {
+      const auto s = opened(req.matches[1]);
+      const std::string plane = req.has_param("plane") ? req.get_param_value("plane") : "axial";
+      LinkedViewOptions o;
+      std::string window = req.has_param("window") ? req.get_param_value("window") : "soft-tissue";
+      if (window == "soft") window = "soft-tissue";
+      o.window = render::window_preset(window);
+      o.mpr_px = int(number_param_or(req, "size", 512));
+      const render::MprRequest r = mpr_at(point_at_uv(*s, req), render::parse_mpr_plane(plane), o);
+      send_image(res, render::render_mpr(*s->view->ct, r), render::ImageFormat::kPng);
+    });
+    http.Get(study + "/overview", [this](const httplib::Request& req, httplib::Response& res) {
+      const auto s = opened(req.matches[1]);
+      const auto& seg = segment(*s);
+      render::OverviewRequest r = overview_at(seg, point_at_uv(*s, req));
+      r.width = int(number_param_or(req, "width", r.width));
+      r.height = int(number_param_or(req, "height", r.height));
+      send_image(res, render::render_overview(seg.scene->mesh.positions, seg.scene->mesh.faces, r),
+                 render::ImageFormat::kPng);
+    });
+    const std::string iiif = R"(/iiif/3/([0-9a-f]{16}))";
+    http.Get(iiif, [](const httplib::Request& req, httplib::Response& res) {
+      res.set_redirect(req.path + "/info.json", 303);  // IIIF level 1: the base URI leads to info
+    });
+    http.Get(iiif + "/info.json", [this](const httplib::Request& req, httplib::Response& res) {
+      const auto s = opened(req.matches[1]);
+      const std::string base =
+          "http://" + req.get_header_value("Host") + "/iiif/3/" + std::string(req.matches[1]);
+      res.set_header("Access-Control-Allow-Origin", "*");
+      res.set_content(
+          info_json(base, s->full_width, s->full_height, IiifLimits{}, kRenderQualities).dump(),
+          info_content_type());
+    });
+    http.Get(iiif + R"(/([^/]+)/([^/]+)/([^/]+)/([^/]+))",
+             [this](const httplib::Request& req, httplib::Response& res) { iiif_image(req, res); });
+  }
+
+  void iiif_image(const httplib::Request& req, httplib::Response& res) {
+    const std::string id = req.matches[1];
+    const auto s = opened(id);
+    const IiifImageRequest r = parse_image_request(
+        req.matches[2].str(), req.matches[3].str(), req.matches[4].str(), req.matches[5].str(),
+        s->full_width, s->full_height, IiifLimits{}, kRenderQualities);
+    const std::string etag =
+        "\"" + id + "-" + std::to_string(std::hash<std::string>{}(req.path)) + "\"";
+    res.set_header("Access-Control-Allow-Origin", "*");
+    res.set_header("Cache-Control", "public, max-age=31536000, immutable");
+    res.set_header("ETag", etag);
+    if (req.get_header_value("If-None-Match") == etag) {
+      res.status = 304;
+      return;
+    }
+    const auto& mesh = segment(*s).scene->mesh;
+    render::FlatRequest f;
+    const double mm_u = mesh.width_mm / double(s->full_width),
+                 mm_v = mesh.height_mm / double(s->full_height);
+    f.u0 = double(r.region.x) * mm_u;
+    f.u1 = std::min(mesh.width_mm, double(r.region.x + r.region.w) * mm_u);
+    f.v0 = double(r.region.y) * mm_v;
+    f.v1 = std::min(mesh.height_mm, double(r.region.y + r.region.h) * mm_v);
+    f.width = r.width;
+    f.height = r.height;
+    f.mode = (r.quality == "default" || r.quality == "color")
+                 ? render::RenderMode::kEndoluminal
+                 : render::parse_render_mode(r.quality);
+    if (f.mode == render::RenderMode::kDistortion) f.shading.overlay = "log_area";
+    render::RgbaImage image;
+    {
+      std::lock_guard lock(render_mutex);
+      image = s->renderer->render_flat(f);
+    }
+    send_image(res, image, render::parse_image_format(r.format));
+    res.set_header("ETag", etag);
+  }
+
+  void send_file(const httplib::Request& req, httplib::Response& res, const std::string& name,
+                 const char* type) {
+    const std::string id = req.matches[1];
+    const auto r = store.get(id);
+    if (!r) throw NotFound("no study '" + id + "'");
+    if (r->status != StudyStatus::kReady)
+      throw Conflict("study '" + id + "' is " + to_string(r->status) + ", not ready");
+    res.set_content(read_file_bytes(store.study_dir(id) / name), type);
+  }
+
+  void events(const httplib::Request& req, httplib::Response& res) {
+    const std::string id = req.matches[1];
+    if (!store.get(id)) throw NotFound("no study '" + id + "'");
+    res.set_header("Cache-Control", "no-cache");
+    res.set_chunked_content_provider(
+        "text/event-stream",
+        [this, id, seen = std::string()](size_t, httplib::DataSink& sink) mutable {
+          const uint64_t version = jobs.version();
+          const auto r = store.get(id);
+          if (!r) return false;
+          const std::string data = record_json(*r, store).dump();
+          if (data != seen) {
+            const std::string event = "event: " + to_string(r->status) + "\ndata: " + data + "\n\n";
+            if (!sink.write(event.data(), event.size())) return false;
+            seen = data;
+          }
+          if (r->status == StudyStatus::kReady || r->status == StudyStatus::kFailed) {
+            sink.done();
+            return true;
+          }
+          jobs.wait_for_change(version, std::chrono::milliseconds(1000));
+          return true;
+        });
+  }
+
+  void create_study(const httplib::Request& req, httplib::Response& res) {
+    std::string input_name;
+    std::function<void(const fs::path&)> fill;
+    if (req.is_multipart_form_data()) {
+      if (!req.has_file("file")) throw InvalidInputError("the upload has no 'file' part");
+      const auto file = req.get_file_value("file");
+      input_name = safe_upload_name(file.filename);
+      fill = [file, input_name](const fs::path& dir) {
+        write_file_atomically(dir / input_name, file.content);
+      };
+    } else {
+      json body;
+      try {
+        body = json::parse(req.body);
+      } catch (const json::exception&) {
+        throw InvalidInputError("the body is neither a multipart upload nor JSON {\"path\": …}");
+      }
+      if (!body.contains("path") || !body["path"].is_string())
+        throw InvalidInputError("JSON body needs a string 'path'");
+      const fs::path source = import_path(body["path"].get<std::string>());
+      input_name = source.filename().string();
+      fill = [source](const fs::path& dir) {
+        std::error_code ec;
+        fs::copy(source, dir / source.filename(), fs::copy_options::recursive, ec);
+        if (ec) throw IoError(source.filename().string() + ": cannot import: " + ec.message());
+      };
+    }
+    const StudyRecord r = store.create(input_name);
+    try {
+      std::error_code ec;
+      fs::create_directories(store.input_dir(r.id), ec);
+      fill(store.input_dir(r.id));
+      // Validated before queueing: a file that is no readable CT never becomes a job.
+      (void)read_volume(store.input_dir(r.id) / input_name);
+    } catch (...) {
+      store.remove(r.id);
+      throw;
+    }
+    jobs.enqueue(r.id);
+    res.set_header("Location", "/api/v1/studies/" + r.id);
+    send_json(res, record_json(*store.get(r.id), store), 202);
+  }
+
+  static std::string safe_upload_name(const std::string& name) {
+    const std::string base = fs::path(name).filename().string();
+    if (base.empty() || base == "." || base == ".." ||
+        base.find_first_of("/\\") != std::string::npos)
+      throw InvalidInputError("the upload's file name '" + name + "' is not usable");
+    for (const char* ext : {".nii", ".nii.gz", ".mha"})
+      if (base.size() > std::strlen(ext) &&
+          base.compare(base.size() - std::strlen(ext), std::string::npos, ext) == 0)
+        return base;
+    throw InvalidInputError("the upload '" + base + "' is not a .nii, .nii.gz or .mha volume");
+  }
+
+  fs::path import_path(const std::string& requested) const {
+    if (config.import_root.empty())
+      throw Forbidden("path imports are disabled (no import root configured)");
+    std::error_code ec;
+    const fs::path root = fs::weakly_canonical(config.import_root, ec);
+    const fs::path p = fs::weakly_canonical(root / requested, ec);
+    const auto [end, _] = std::mismatch(root.begin(), root.end(), p.begin(), p.end());
+    if (ec || end != root.end()) throw Forbidden("'" + requested + "' is outside the import root");
+    if (!fs::exists(p)) throw NotFound("'" + requested + "' does not exist under the import root");
+    return p;
+  }
+};
+
+Service::Service(ServiceConfig config) : impl_(std::make_unique<Impl>(std::move(config))) {
+  auto& http = impl_->http;
+  const int threads = std::max(8, impl_->config.http_threads);
+  http.new_task_queue = [threads] { return new httplib::ThreadPool(size_t(threads)); };
+  http.set_keep_alive_timeout(impl_->config.keep_alive_timeout_s);
+  http.set_payload_max_length(size_t(impl_->config.max_upload_bytes));
+  http.set_read_timeout(30, 0);
+  http.set_write_timeout(30, 0);
+}
+
+Service::~Service() { stop(); }
+
+bool Service::bind() {
+  auto& c = impl_->config;
+  if (c.port == 0) {
+    c.port = impl_->http.bind_to_any_port(c.host);
+    return c.port > 0;
+  }
+  return impl_->http.bind_to_port(c.host, c.port);
+}
+
+void Service::serve() { impl_->http.listen_after_bind(); }
+
+bool Service::run() {
+  if (!bind()) return false;
+  serve();
+  return true;
+}
+
+void Service::stop() { impl_->http.stop(); }
+
+int Service::port() const { return impl_->config.port; }
+
+}  // namespace colonflat::server

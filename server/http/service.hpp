@@ -1,0 +1,47 @@
+#pragma once
+// The rendering service: HTTP (cpp-httplib) in front of the study store, the precompute jobs and
+// the render stage. Translates requests to core/ calls; holds no geometry.
+#include <atomic>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+
+namespace colonflat::server {
+
+struct ServiceConfig {
+  std::filesystem::path data_dir;
+  std::string host = "127.0.0.1";
+  int port = 8080;  ///< 0: any free port (see Service::port())
+  /// JSON imports ({"path": …}) must lie under this directory; empty: path imports are refused.
+  std::filesystem::path import_root;
+  int job_workers = 1;
+  int http_threads = 64;  ///< keep-alive connections each hold one
+  int keep_alive_timeout_s = 2;
+  int64_t max_upload_bytes = int64_t(2) << 30;
+  std::string render_backend = "auto";  ///< auto | gpu | cpu
+};
+
+class Service {
+ public:
+  /// Opens the store, recovers interrupted jobs and prepares the routes. Throws IoError.
+  explicit Service(ServiceConfig config);
+  ~Service();
+  Service(const Service&) = delete;
+  Service& operator=(const Service&) = delete;
+
+  /// Binds and serves until stop(); returns false if it could not bind.
+  bool run();
+  /// Binds first (so that port() is known), then serves in the calling thread.
+  bool bind();
+  void serve();
+  /// Stops accepting, finishes in-flight responses and stops the job workers.
+  void stop();
+  [[nodiscard]] int port() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace colonflat::server

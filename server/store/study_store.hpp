@@ -1,0 +1,73 @@
+#pragma once
+// The service's durable index of studies and their precompute jobs: an embedded SQLite database
+// (WAL mode, synchronous=FULL so an acknowledged write survives a crash) in DATA_DIR, with each
+// study's files in DATA_DIR/studies/<id>/ (input/ as uploaded, study/ as run_precompute wrote it).
+#include <cstdint>
+#include <filesystem>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+struct sqlite3;
+
+namespace colonflat::server {
+
+enum class StudyStatus { kQueued, kRunning, kReady, kFailed };
+std::string to_string(StudyStatus status);
+
+struct StudyRecord {
+  std::string id;  ///< 16 lowercase hex digits, made by the store
+  StudyStatus status = StudyStatus::kQueued;
+  std::string stage;       ///< the precompute stage running now (or last)
+  double progress = 0;     ///< 0 … 1
+  std::string error;       ///< why it failed
+  std::string input_name;  ///< the input's file or directory name under input/ (no patient data)
+  int attempts = 0;        ///< precompute runs started
+  int64_t created_ms = 0, updated_ms = 0;  ///< Unix time
+};
+
+class StudyStore {
+ public:
+  /// Opens (creating if needed) DATA_DIR/colonflat.sqlite and DATA_DIR/studies/. Throws IoError.
+  explicit StudyStore(const std::filesystem::path& data_dir);
+  ~StudyStore();
+  StudyStore(const StudyStore&) = delete;
+  StudyStore& operator=(const StudyStore&) = delete;
+
+  /// A new queued study whose input is `input_name` under its input_dir (which the caller fills
+  /// before queueing the job).
+  StudyRecord create(const std::string& input_name);
+  [[nodiscard]] std::optional<StudyRecord> get(const std::string& id) const;
+  [[nodiscard]] std::vector<StudyRecord> list() const;  ///< newest first
+
+  void set_running(const std::string& id);  ///< counts an attempt
+  void set_progress(const std::string& id, const std::string& stage, double progress);
+  void set_ready(const std::string& id);
+  void set_failed(const std::string& id, const std::string& error);
+  void set_queued(const std::string& id);
+  /// Removes the record and the study's files. False if there was none.
+  bool remove(const std::string& id);
+
+  /// After a restart: studies left running go back to the queue, or fail after two attempts;
+  /// returns the ids of every queued study, oldest first, for the job runner.
+  std::vector<std::string> recover();
+
+  [[nodiscard]] std::filesystem::path input_dir(const std::string& id) const;
+  [[nodiscard]] std::filesystem::path study_dir(const std::string& id) const;
+  [[nodiscard]] const std::filesystem::path& data_dir() const { return data_dir_; }
+
+  /// A well-formed id (what create makes): the only request text ever used in a path.
+  static bool valid_id(const std::string& id);
+
+ private:
+  void exec(const std::string& sql) const;
+  void update(const std::string& id, const std::string& set_clause,
+              const std::vector<std::string>& values) const;
+
+  std::filesystem::path data_dir_;
+  sqlite3* db_ = nullptr;
+  mutable std::mutex mutex_;
+};
+
+}  // namespace colonflat::server

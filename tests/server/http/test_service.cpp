@@ -1,0 +1,266 @@
+// The rendering service over real HTTP on loopback: a `colonflat serve` process, a study made
+// from the small phantom through the API, then its tiles, links, views and errors; a restart.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "core/common/atomic_file.hpp"
+#include "core/render/image_encoding.hpp"
+#include "tests/support/phantom_cache.hpp"
+#include "tests/support/server_process.hpp"
+#include "tests/support/temp_dir.hpp"
+
+namespace colonflat {
+namespace {
+namespace fs = std::filesystem;
+using nlohmann::json;
+using testing::ServerProcess;
+
+render::RgbaImage decode(const std::string& body) {
+  return render::decode_image(
+      std::span<const uint8_t>(reinterpret_cast<const uint8_t*>(body.data()), body.size()));
+}
+
+json body_json(const httplib::Result& r) { return json::parse(r->body); }
+
+void expect_problem(const httplib::Result& r, int status, const std::string& needle) {
+  ASSERT_TRUE(r) << "no response";
+  EXPECT_EQ(r->status, status) << r->body;
+  EXPECT_EQ(r->get_header_value("Content-Type"), "application/problem+json") << r->body;
+  const json p = json::parse(r->body, nullptr, false);
+  ASSERT_FALSE(p.is_discarded()) << r->body;
+  EXPECT_EQ(p["status"], status);
+  EXPECT_NE(p["detail"].get<std::string>().find(needle), std::string::npos) << r->body;
+}
+
+// One server and one ready study for the whole suite (the precompute takes ~10 s).
+class Service : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new testing::TempDir();
+    phantom_ = new fs::path(testing::small_phantom_dir());
+    start();
+    auto c = server_->client();
+    const json request = {{"path", phantom_->filename().string() + "/ct.nii.gz"}};
+    auto r = c.Post("/api/v1/studies", request.dump(), "application/json");
+    ASSERT_TRUE(r);
+    ASSERT_EQ(r->status, 202) << r->body;
+    id_ = new std::string(body_json(r)["id"].get<std::string>());
+    wait_ready(*id_);
+  }
+  static void TearDownTestSuite() {
+    delete server_;
+    delete dir_;
+    delete phantom_;
+    delete id_;
+  }
+  static void start() {
+    server_ = new ServerProcess({"--data", (dir_->path() / "data").string(), "--import-root",
+                                 phantom_->parent_path().string(), "--backend", "cpu"});
+  }
+  static void wait_ready(const std::string& id) {
+    auto c = server_->client();
+    for (int i = 0; i < 600; ++i) {
+      auto r = c.Get("/api/v1/studies/" + id);
+      ASSERT_TRUE(r);
+      const json s = body_json(r);
+      if (s["status"] == "ready") return;
+      ASSERT_NE(s["status"], "failed") << s.dump();
+      std::this_thread::sleep_for(std::chrono::milliseconds(250));
+    }
+    FAIL() << "the study did not become ready";
+  }
+  static std::string iiif(const std::string& rest) { return "/iiif/3/" + *id_ + "/" + rest; }
+  static std::string api(const std::string& rest) { return "/api/v1/studies/" + *id_ + rest; }
+
+  static testing::TempDir* dir_;
+  static fs::path* phantom_;
+  static ServerProcess* server_;
+  static std::string* id_;
+};
+testing::TempDir* Service::dir_ = nullptr;
+fs::path* Service::phantom_ = nullptr;
+ServerProcess* Service::server_ = nullptr;
+std::string* Service::id_ = nullptr;
+
+TEST_F(Service, StudyRecordCarriesTheMapsMetrics) {
+  auto r = server_->client().Get(api(""));
+  ASSERT_TRUE(r);
+  const json s = body_json(r);
+  EXPECT_EQ(s["status"], "ready");
+  EXPECT_EQ(s["progress"], 1.0);
+  EXPECT_GT(s["rectangle"]["height"].get<double>(), 1000);
+  EXPECT_EQ(s["distortion"]["flipped_faces"], 0);
+  auto list = server_->client().Get("/api/v1/studies");
+  EXPECT_EQ(body_json(list)["studies"].size(), 1u);
+}
+
+TEST_F(Service, InfoJsonDescribesAnImageService3AtFullResolution) {
+  auto r = server_->client().Get(iiif("info.json"));
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 200);
+  EXPECT_NE(r->get_header_value("Content-Type").find("application/ld+json"), std::string::npos);
+  const json info = body_json(r);
+  EXPECT_EQ(info["@context"], "http://iiif.io/api/image/3/context.json");
+  EXPECT_EQ(info["type"], "ImageService3");
+  EXPECT_EQ(info["protocol"], "http://iiif.io/api/image");
+  EXPECT_GE(info["height"].get<int>(), 16000);
+  EXPECT_GT(info["width"].get<int>(), 100);
+  EXPECT_EQ(info["tiles"][0]["width"], 256);
+  EXPECT_NE(info["id"].get<std::string>().find(*id_), std::string::npos);
+}
+
+TEST_F(Service, TilesDecodeAtTheirSizeAtSeveralLevelsAndFormats) {
+  auto c = server_->client();
+  for (const auto& [path, w, h] : std::vector<std::tuple<std::string, int, int>>{
+           {"0,0,256,256/256,/0/default.jpg", 256, 256},
+           {"0,4096,1024,1024/256,/0/default.png", 256, 256},
+           {"full/!200,200/0/default.jpg", 0, 200},
+           {"0,8000,512,512/128,128/0/translucent.webp", 128, 128},
+           {"0,8000,512,512/128,/0/curvature.png", 128, 128}}) {
+    auto r = c.Get(iiif(path));
+    ASSERT_TRUE(r) << path;
+    ASSERT_EQ(r->status, 200) << path << ": " << r->body;
+    const render::RgbaImage image = decode(r->body);
+    if (w > 0) {
+      EXPECT_EQ(image.width, w) << path;
+    }
+    EXPECT_EQ(image.height, h) << path;
+    EXPECT_EQ(r->get_header_value("Access-Control-Allow-Origin"), "*");
+  }
+}
+
+TEST_F(Service, TilesCarryAnETagAndAnswer304) {
+  auto c = server_->client();
+  auto first = c.Get(iiif("0,0,256,256/256,/0/default.jpg"));
+  ASSERT_TRUE(first);
+  const std::string etag = first->get_header_value("ETag");
+  ASSERT_FALSE(etag.empty());
+  EXPECT_NE(first->get_header_value("Cache-Control").find("immutable"), std::string::npos);
+  auto again = c.Get(iiif("0,0,256,256/256,/0/default.jpg"), {{"If-None-Match", etag}});
+  ASSERT_TRUE(again);
+  EXPECT_EQ(again->status, 304);
+}
+
+TEST_F(Service, IiifErrorsAreProblemsNotCrashes) {
+  auto c = server_->client();
+  // Unsupported values are 400 in IIIF Image 3.0 (§4.3, §4.5); 501 only for disabled upscaling.
+  expect_problem(c.Get(iiif("0,0,256,256/256,/90/default.jpg")), 400, "rotation");
+  expect_problem(c.Get(iiif("0,0,0,256/256,/0/default.jpg")), 400, "");
+  expect_problem(c.Get(iiif("junk/256,/0/default.jpg")), 400, "");
+  expect_problem(c.Get(iiif("0,0,256,256/256,/0/default.gif")), 400, "");
+  expect_problem(c.Get(iiif("0,0,256,256/256,/0/sepia.jpg")), 400, "");
+  expect_problem(c.Get("/iiif/3/0123456789abcdef/info.json"), 404, "no study");
+}
+
+TEST_F(Service, MapAndLocateRoundTrip) {
+  auto c = server_->client();
+  auto m = c.Get(api("/map?u=20&v=300"));
+  ASSERT_TRUE(m);
+  ASSERT_EQ(m->status, 200) << m->body;
+  const json point = body_json(m);
+  const auto& p = point["point_lps"];
+  auto l = c.Get(api("/locate?x=" + std::to_string(p[0].get<double>()) +
+                     "&y=" + std::to_string(p[1].get<double>()) +
+                     "&z=" + std::to_string(p[2].get<double>())));
+  ASSERT_TRUE(l);
+  ASSERT_EQ(l->status, 200) << l->body;
+  const json back = body_json(l);
+  const Eigen::Vector3d a(p[0], p[1], p[2]);
+  const Eigen::Vector3d b(back["position_lps"][0], back["position_lps"][1],
+                          back["position_lps"][2]);
+  EXPECT_LT((a - b).norm(), 0.7);  // half a voxel of the small phantom
+  EXPECT_LT(back["distance_mm"].get<double>(), 0.01);
+  expect_problem(c.Get(api("/map?u=abc&v=3")), 400, "not a number");
+  expect_problem(c.Get(api("/map?u=-5&v=3")), 400, "outside the rectangle");
+  expect_problem(c.Get(api("/locate?x=1&y=2")), 400, "'z'");
+}
+
+TEST_F(Service, LinkedViewsArePngs) {
+  auto c = server_->client();
+  for (const std::string q : {"/view3d?u=20&v=300&width=128&height=96&fov=80",
+                              "/mpr?u=20&v=300&plane=coronal&window=lung&size=200",
+                              "/overview?u=20&v=300&width=200&height=300"}) {
+    auto r = c.Get(api(q));
+    ASSERT_TRUE(r) << q;
+    ASSERT_EQ(r->status, 200) << q << ": " << r->body;
+    EXPECT_EQ(r->get_header_value("Content-Type"), "image/png");
+    const render::RgbaImage image = decode(r->body);
+    EXPECT_GT(image.width, 0) << q;
+  }
+  expect_problem(c.Get(api("/mpr?u=20&v=300&plane=oblique")), 400, "oblique");
+  expect_problem(c.Get(api("/view3d?u=20&v=300&width=0")), 400, "");
+}
+
+TEST_F(Service, DataEndpointsServeTheStudysFiles) {
+  auto c = server_->client();
+  auto study = c.Get(api("/study"));
+  ASSERT_TRUE(study);
+  EXPECT_EQ(body_json(study)["format"], "colonflat-study/1");
+  auto centerline = c.Get(api("/centerline"));
+  EXPECT_EQ(body_json(centerline)["format"], "colonflat-centerline/1");
+  auto mesh = c.Get(api("/mesh?kind=flat"));
+  ASSERT_TRUE(mesh);
+  EXPECT_EQ(mesh->body.rfind("ply\n", 0), 0u);
+  expect_problem(c.Get(api("/mesh?kind=teapot")), 400, "teapot");
+}
+
+TEST_F(Service, EventsStreamEndsWithReady) {
+  auto c = server_->client();
+  std::string events;
+  auto r = c.Get(api("/events"), [&](const char* data, size_t n) {
+    events.append(data, n);
+    return true;
+  });
+  ASSERT_TRUE(r);
+  EXPECT_NE(events.find("event: ready"), std::string::npos) << events;
+}
+
+TEST_F(Service, BadCreateRequestsAreRefusedAndLeaveNothing) {
+  auto c = server_->client();
+  expect_problem(c.Post("/api/v1/studies", R"({"path": "../../etc/passwd"})", "application/json"),
+                 403, "outside the import root");
+  expect_problem(c.Post("/api/v1/studies", R"({"path": "nothing-here.nii"})", "application/json"),
+                 404, "does not exist");
+  expect_problem(c.Post("/api/v1/studies", "{nope", "application/json"), 400, "");
+  httplib::MultipartFormDataItems wrong = {{"file", "hello", "notes.txt", "text/plain"}};
+  expect_problem(c.Post("/api/v1/studies", wrong), 400, "not a .nii");
+  httplib::MultipartFormDataItems traversal = {
+      {"file", "x", "../../evil.nii", "application/octet-stream"}};
+  auto t = c.Post("/api/v1/studies", traversal);
+  ASSERT_TRUE(t);
+  EXPECT_EQ(t->status, 400) << t->body;  // the name is reduced to evil.nii, which is no NIfTI
+  EXPECT_EQ(body_json(c.Get("/api/v1/studies"))["studies"].size(), 1u);
+  expect_problem(c.Get("/api/v1/studies/0123456789abcdef"), 404, "no study");
+}
+
+TEST_F(Service, UploadedVolumeBecomesAStudy) {
+  auto c = server_->client();
+  const std::string ct = read_file_bytes(*phantom_ / "ct.nii.gz");
+  httplib::MultipartFormDataItems upload = {{"file", ct, "ct.nii.gz", "application/gzip"}};
+  auto r = c.Post("/api/v1/studies", upload);
+  ASSERT_TRUE(r);
+  ASSERT_EQ(r->status, 202) << r->body;
+  const std::string id = body_json(r)["id"];
+  // Cancelled while queued or running, then deleted: nothing is left.
+  c.Post("/api/v1/studies/" + id + "/cancel", "", "application/json");
+  auto d = c.Delete("/api/v1/studies/" + id);
+  ASSERT_TRUE(d);
+  EXPECT_EQ(d->status, 204);
+  EXPECT_FALSE(fs::exists(dir_->path() / "data" / "studies" / id));
+  expect_problem(c.Get("/api/v1/studies/" + id), 404, "no study");
+}
+
+TEST_F(Service, ReadyStudiesServeAgainAfterARestart) {
+  delete server_;
+  server_ = nullptr;
+  start();
+  auto r = server_->client().Get(iiif("0,0,256,256/128,/0/default.png"));
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 200) << r->body;
+}
+
+}  // namespace
+}  // namespace colonflat
