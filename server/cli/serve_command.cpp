@@ -1,9 +1,11 @@
 // colonflat serve: the rendering service over HTTP until SIGTERM or SIGINT.
 #include <csignal>
+#include <cstdlib>
 #include <iostream>
 #include <thread>
 
 #include "server/cli/commands.hpp"
+#include "server/http/access.hpp"
 #include "server/http/service.hpp"
 
 namespace colonflat::cli {
@@ -31,9 +33,19 @@ Command add_serve_command(CLI::App& app) {
   cmd->add_option("--import-root", *import_root, "Directory JSON {\"path\"} imports may read from");
   cmd->add_option("--workers", config->job_workers, "Concurrent precompute jobs (default 1)");
   cmd->add_option("--backend", config->render_backend, "Renderer: auto (default), gpu or cpu");
+  cmd->add_option("--read-token", config->read_tokens,
+                  "Bearer token allowed to view (repeatable; also $COLONFLAT_READ_TOKENS)");
+  cmd->add_option(
+      "--write-token", config->write_tokens,
+      "Bearer token allowed to view and change (repeatable; also $COLONFLAT_WRITE_TOKENS)");
+  cmd->add_flag("!--no-access-log", config->access_log, "No per-request log lines on stderr");
   return [cmd, config, import_root]() -> int {
     if (!*cmd) return -1;
     config->import_root = *import_root;
+    for (auto [variable, tokens] : {std::pair{"COLONFLAT_READ_TOKENS", &config->read_tokens},
+                                    std::pair{"COLONFLAT_WRITE_TOKENS", &config->write_tokens}})
+      if (const char* value = std::getenv(variable))
+        for (auto& t : server::split_tokens(value)) tokens->push_back(t);
     server::Service service(*config);
     if (!service.bind()) {
       std::cerr << "colonflat serve: cannot bind " << config->host << ":" << config->port << "\n";
@@ -44,6 +56,9 @@ Command add_serve_command(CLI::App& app) {
     std::signal(SIGINT, on_signal);
     std::cout << "colonflat serve: listening on http://" << config->host << ":" << service.port()
               << "/ (data " << config->data_dir.string() << ")" << std::endl;
+    if (config->read_tokens.empty() && config->write_tokens.empty())
+      std::cout << "colonflat serve: no tokens configured: only loopback clients are served"
+                << std::endl;
     service.serve();
     running = nullptr;
     std::cout << "colonflat serve: stopped" << std::endl;

@@ -15,8 +15,11 @@
 #include "core/render/renderer.hpp"
 #include "core/study/linked_views.hpp"
 #include "core/study/study_scene.hpp"
+#include "server/http/access.hpp"
 #include "server/http/iiif.hpp"
+#include "server/http/metrics.hpp"
 #include "server/http/problem.hpp"
+#include "server/http/tile_cache.hpp"
 #include "server/jobs/job_runner.hpp"
 #include "server/store/study_store.hpp"
 
@@ -102,13 +105,65 @@ struct Service::Impl {
   StudyStore store;
   JobRunner jobs;
   httplib::Server http;
+  TileCache tiles;
+  Metrics metrics;
+  AccessPolicy access;
   std::mutex open_mutex, render_mutex;
   std::map<std::string, std::shared_ptr<OpenStudy>> open;
 
   explicit Impl(ServiceConfig c)
-      : config(std::move(c)), store(config.data_dir), jobs(store, config.job_workers) {
+      : config(std::move(c)),
+        store(config.data_dir),
+        jobs(store, config.job_workers),
+        tiles(config.tile_cache_bytes),
+        access{config.read_tokens, config.write_tokens} {
     for (const auto& id : store.recover()) jobs.enqueue(id);
+    guard();
     routes();
+  }
+
+  // Before any route: CORS preflight, then the access policy; after every response: the
+  // metrics and the access log (ids and paths only, never patient data).
+  void guard() {
+    http.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
+      metrics.request_started();
+      if (req.method == "OPTIONS") {
+        res.set_header("Access-Control-Allow-Methods", "GET, POST, PUT, DELETE, OPTIONS");
+        res.set_header("Access-Control-Allow-Headers",
+                       "Authorization, Content-Type, If-None-Match");
+        res.status = 204;
+        return httplib::Server::HandlerResponse::Handled;
+      }
+      if (req.path == "/healthz" || req.path == "/readyz")
+        return httplib::Server::HandlerResponse::Unhandled;
+      const int status =
+          access.check(req.method, req.get_header_value("Authorization"), req.remote_addr);
+      if (status == 0) return httplib::Server::HandlerResponse::Unhandled;
+      if (status == 401) res.set_header("WWW-Authenticate", "Bearer");
+      send_problem(res, status,
+                   status == 401 ? "a bearer token is required (Authorization: Bearer …)"
+                   : access.open_to_loopback_only()
+                       ? "no tokens are configured: only loopback clients are served"
+                       : "this token may only read");
+      return httplib::Server::HandlerResponse::Handled;
+    });
+    http.set_logger([this](const httplib::Request& req, const httplib::Response& res) {
+      const double ms = metrics.request_finished(route_kind(req.path), res.status);
+      if (config.access_log)
+        std::cerr << req.method << " " << req.path << " " << res.status << " " << int(ms)
+                  << " ms\n";
+    });
+  }
+
+  static std::string route_kind(const std::string& path) {
+    if (path.rfind("/iiif/", 0) == 0)
+      return path.size() > 10 && path.compare(path.size() - 10, 10, "/info.json") == 0
+                 ? "iiif_info"
+                 : "iiif_tile";
+    for (const char* view : {"/view3d", "/mpr", "/overview"})
+      if (path.find(view) != std::string::npos) return "view";
+    if (path.rfind("/api/", 0) == 0) return "api";
+    return "other";
   }
 
   // The study's viewing state, opened on first use; Error if it is not ready.
@@ -154,6 +209,16 @@ struct Service::Impl {
     http.Get("/readyz", [](const httplib::Request&, httplib::Response& res) {
       res.set_content("ready\n", "text/plain");
     });
+    http.Get("/metrics", [this](const httplib::Request&, httplib::Response& res) {
+      const TileCache::Stats t = tiles.stats();
+      res.set_content(
+          metrics.prometheus({{"colonflat_tile_cache_hits_total", double(t.hits)},
+                              {"colonflat_tile_cache_misses_total", double(t.misses)},
+                              {"colonflat_tile_cache_coalesced_total", double(t.coalesced)},
+                              {"colonflat_tile_cache_bytes", double(t.bytes)},
+                              {"colonflat_job_queue_depth", double(jobs.queue_depth())}}),
+          "text/plain; version=0.0.4");
+    });
     http.Get("/api/v1/studies", [this](const httplib::Request&, httplib::Response& res) {
       json list = json::array();
       for (const auto& r : store.list()) list.push_back(record_json(r, store));
@@ -175,6 +240,7 @@ struct Service::Impl {
         std::lock_guard lock(open_mutex);
         open.erase(id);
       }
+      tiles.erase_prefix(id + "/");
       if (!store.remove(id)) throw NotFound("no study '" + id + "'");
       res.status = 204;
     });
@@ -249,6 +315,7 @@ struct Service::Impl {
       send_image(res, render::render_overview(seg.scene->mesh.positions, seg.scene->mesh.faces, r),
                  render::ImageFormat::kPng);
     });
+    annotation_routes(study);
     const std::string iiif = R"(/iiif/3/([0-9a-f]{16}))";
     http.Get(iiif, [](const httplib::Request& req, httplib::Response& res) {
       res.set_redirect(req.path + "/info.json", 303);  // IIIF level 1: the base URI leads to info
@@ -257,13 +324,95 @@ struct Service::Impl {
       const auto s = opened(req.matches[1]);
       const std::string base =
           "http://" + req.get_header_value("Host") + "/iiif/3/" + std::string(req.matches[1]);
-      res.set_header("Access-Control-Allow-Origin", "*");
       res.set_content(
           info_json(base, s->full_width, s->full_height, IiifLimits{}, kRenderQualities).dump(),
           info_content_type());
     });
     http.Get(iiif + R"(/([^/]+)/([^/]+)/([^/]+)/([^/]+))",
              [this](const httplib::Request& req, httplib::Response& res) { iiif_image(req, res); });
+  }
+
+  // A finding at (u, v): its wall point is looked up (the body's own point is never trusted), and
+  // a size is measured between two wall points in 3D (straight, mm) — never in the flat image,
+  // whose scale varies.
+  json annotation_body(const OpenStudy& s, const json& in) {
+    if (!in.is_object()) throw InvalidInputError("an annotation is a JSON object");
+    auto wall = [&](const json& at, const char* what) {
+      if (!at.is_object() || !at.contains("u") || !at.contains("v") || !at["u"].is_number() ||
+          !at["v"].is_number())
+        throw InvalidInputError(std::string(what) + " needs numbers u and v (mm)");
+      const auto p = segment(s).locator->at_uv(at["u"].get<double>(), at["v"].get<double>());
+      if (!p) throw InvalidInputError(std::string(what) + ": no wall is shown there");
+      return *p;
+    };
+    const render::WallPoint p = wall(in, "the annotation");
+    json out = {{"u", p.uv.x()},
+                {"v", p.uv.y()},
+                {"point_lps", {p.position_lps.x(), p.position_lps.y(), p.position_lps.z()}},
+                {"arclength_mm", p.camera_s_mm},
+                {"label", in.value("label", "")},
+                {"author", in.value("author", "")}};
+    if (!out["label"].is_string() || !out["author"].is_string())
+      throw InvalidInputError("label and author are strings");
+    if (in.contains("size")) {
+      const json& size = in["size"];
+      if (!size.is_object() || !size.contains("from") || !size.contains("to"))
+        throw InvalidInputError("size needs two wall points: {\"from\": {u, v}, \"to\": {u, v}}");
+      const render::WallPoint a = wall(size["from"], "size.from"), b = wall(size["to"], "size.to");
+      out["size"] = {{"from", {{"u", a.uv.x()}, {"v", a.uv.y()}}},
+                     {"to", {{"u", b.uv.x()}, {"v", b.uv.y()}}},
+                     {"mm", (a.position_lps - b.position_lps).norm()},
+                     {"kind", "straight_3d"}};
+    }
+    return out;
+  }
+
+  static json annotation_json(const AnnotationRecord& a) {
+    json j = json::parse(a.body);
+    j["id"] = a.id;
+    j["created_ms"] = a.created_ms;
+    j["updated_ms"] = a.updated_ms;
+    return j;
+  }
+
+  static json request_json(const httplib::Request& req) {
+    json in = json::parse(req.body, nullptr, false);
+    if (in.is_discarded()) throw InvalidInputError("the body is not JSON");
+    return in;
+  }
+
+  void annotation_routes(const std::string& study) {
+    const std::string list = study + "/annotations", one = list + "/([0-9a-f]{16})";
+    http.Get(list, [this](const httplib::Request& req, httplib::Response& res) {
+      opened(req.matches[1]);
+      json out = json::array();
+      for (const auto& a : store.annotations(req.matches[1])) out.push_back(annotation_json(a));
+      send_json(res, {{"annotations", out}});
+    });
+    http.Post(list, [this](const httplib::Request& req, httplib::Response& res) {
+      const auto s = opened(req.matches[1]);
+      const AnnotationRecord a =
+          store.add_annotation(req.matches[1], annotation_body(*s, request_json(req)).dump());
+      res.set_header("Location", req.path + "/" + a.id);
+      send_json(res, annotation_json(a), 201);
+    });
+    http.Get(one, [this](const httplib::Request& req, httplib::Response& res) {
+      const auto a = store.annotation(req.matches[1], req.matches[2]);
+      if (!a) throw NotFound("no annotation '" + std::string(req.matches[2]) + "'");
+      send_json(res, annotation_json(*a));
+    });
+    http.Put(one, [this](const httplib::Request& req, httplib::Response& res) {
+      const auto s = opened(req.matches[1]);
+      if (!store.update_annotation(req.matches[1], req.matches[2],
+                                   annotation_body(*s, request_json(req)).dump()))
+        throw NotFound("no annotation '" + std::string(req.matches[2]) + "'");
+      send_json(res, annotation_json(*store.annotation(req.matches[1], req.matches[2])));
+    });
+    http.Delete(one, [this](const httplib::Request& req, httplib::Response& res) {
+      if (!store.remove_annotation(req.matches[1], req.matches[2]))
+        throw NotFound("no annotation '" + std::string(req.matches[2]) + "'");
+      res.status = 204;
+    });
   }
 
   void iiif_image(const httplib::Request& req, httplib::Response& res) {
@@ -274,7 +423,6 @@ struct Service::Impl {
         s->full_width, s->full_height, IiifLimits{}, kRenderQualities);
     const std::string etag =
         "\"" + id + "-" + std::to_string(std::hash<std::string>{}(req.path)) + "\"";
-    res.set_header("Access-Control-Allow-Origin", "*");
     res.set_header("Cache-Control", "public, max-age=31536000, immutable");
     res.set_header("ETag", etag);
     if (req.get_header_value("If-None-Match") == etag) {
@@ -295,13 +443,21 @@ struct Service::Impl {
                  ? render::RenderMode::kEndoluminal
                  : render::parse_render_mode(r.quality);
     if (f.mode == render::RenderMode::kDistortion) f.shading.overlay = "log_area";
-    render::RgbaImage image;
-    {
-      std::lock_guard lock(render_mutex);
-      image = s->renderer->render_flat(f);
-    }
-    send_image(res, image, render::parse_image_format(r.format));
-    res.set_header("ETag", etag);
+    const auto bytes = tiles.get(
+        id + "/" + canonical_request_path(r, s->full_width, s->full_height, IiifLimits{}), [&] {
+          const auto start = std::chrono::steady_clock::now();
+          render::RgbaImage image;
+          {
+            std::lock_guard lock(render_mutex);
+            image = s->renderer->render_flat(f);
+          }
+          metrics.rendered(
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+          const std::vector<uint8_t> encoded =
+              render::encode_image(image, render::parse_image_format(r.format));
+          return std::string(encoded.begin(), encoded.end());
+        });
+    res.set_content(*bytes, format_media_type(r.format));
   }
 
   void send_file(const httplib::Request& req, httplib::Response& res, const std::string& name,
@@ -412,6 +568,7 @@ Service::Service(ServiceConfig config) : impl_(std::make_unique<Impl>(std::move(
   const int threads = std::max(8, impl_->config.http_threads);
   http.new_task_queue = [threads] { return new httplib::ThreadPool(size_t(threads)); };
   http.set_keep_alive_timeout(impl_->config.keep_alive_timeout_s);
+  http.set_default_headers({{"Access-Control-Allow-Origin", "*"}});  // IIIF level 1 needs CORS
   http.set_payload_max_length(size_t(impl_->config.max_upload_bytes));
   http.set_read_timeout(30, 0);
   http.set_write_timeout(30, 0);

@@ -6,6 +6,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace colonflat::server {
 
@@ -20,6 +21,10 @@ struct ServiceConfig {
   int keep_alive_timeout_s = 2;
   int64_t max_upload_bytes = int64_t(2) << 30;
   std::string render_backend = "auto";  ///< auto | gpu | cpu
+  /// Bearer tokens (read: viewing; write: also uploads, deletes). None: loopback clients only.
+  std::vector<std::string> read_tokens, write_tokens;
+  size_t tile_cache_bytes = size_t(256) << 20;
+  bool access_log = true;  ///< one line per request on stderr: method, path, status, ms
 };
 
 class Service {

@@ -127,6 +127,9 @@ StudyStore::StudyStore(const fs::path& data_dir) : data_dir_(data_dir) {
       "stage TEXT NOT NULL DEFAULT '', progress REAL NOT NULL DEFAULT 0, error TEXT NOT NULL "
       "DEFAULT '', input_name TEXT NOT NULL, attempts INTEGER NOT NULL DEFAULT 0, created_ms "
       "INTEGER NOT NULL, updated_ms INTEGER NOT NULL)");
+  exec("CREATE TABLE IF NOT EXISTS annotations (id TEXT PRIMARY KEY, study_id TEXT NOT NULL, "
+       "body TEXT NOT NULL, created_ms INTEGER NOT NULL, updated_ms INTEGER NOT NULL)");
+  exec("CREATE INDEX IF NOT EXISTS annotations_by_study ON annotations (study_id)");
 }
 
 StudyStore::~StudyStore() { sqlite3_close(db_); }
@@ -207,9 +210,81 @@ bool StudyStore::remove(const std::string& id) {
     s.step();
     if (sqlite3_changes(db_) == 0) return false;
   }
+  {
+    std::lock_guard lock(mutex_);
+    Statement s(db_, "DELETE FROM annotations WHERE study_id = ?");
+    s.bind(1, id);
+    s.step();
+  }
   std::error_code ec;
   fs::remove_all(data_dir_ / "studies" / id, ec);
   return true;
+}
+
+namespace {
+
+AnnotationRecord annotation_of(const Statement& s) {
+  return {s.text(0), s.text(1), s.text(2), s.integer(3), s.integer(4)};
+}
+
+}  // namespace
+
+AnnotationRecord StudyStore::add_annotation(const std::string& study_id, const std::string& body) {
+  std::lock_guard lock(mutex_);
+  AnnotationRecord a{random_id(), study_id, body, now_ms(), 0};
+  a.updated_ms = a.created_ms;
+  Statement s(db_, "INSERT INTO annotations VALUES (?, ?, ?, ?, ?)");
+  s.bind(1, a.id);
+  s.bind(2, study_id);
+  s.bind(3, body);
+  s.bind(4, a.created_ms);
+  s.bind(5, a.updated_ms);
+  s.step();
+  return a;
+}
+
+std::vector<AnnotationRecord> StudyStore::annotations(const std::string& study_id) const {
+  std::lock_guard lock(mutex_);
+  Statement s(db_,
+              "SELECT id, study_id, body, created_ms, updated_ms FROM annotations WHERE study_id = "
+              "? ORDER BY created_ms, id");
+  s.bind(1, study_id);
+  std::vector<AnnotationRecord> out;
+  while (s.step()) out.push_back(annotation_of(s));
+  return out;
+}
+
+std::optional<AnnotationRecord> StudyStore::annotation(const std::string& study_id,
+                                                       const std::string& id) const {
+  std::lock_guard lock(mutex_);
+  Statement s(db_,
+              "SELECT id, study_id, body, created_ms, updated_ms FROM annotations WHERE study_id = "
+              "? AND id = ?");
+  s.bind(1, study_id);
+  s.bind(2, id);
+  if (!s.step()) return std::nullopt;
+  return annotation_of(s);
+}
+
+bool StudyStore::update_annotation(const std::string& study_id, const std::string& id,
+                                   const std::string& body) {
+  std::lock_guard lock(mutex_);
+  Statement s(db_, "UPDATE annotations SET body = ?, updated_ms = ? WHERE study_id = ? AND id = ?");
+  s.bind(1, body);
+  s.bind(2, now_ms());
+  s.bind(3, study_id);
+  s.bind(4, id);
+  s.step();
+  return sqlite3_changes(db_) > 0;
+}
+
+bool StudyStore::remove_annotation(const std::string& study_id, const std::string& id) {
+  std::lock_guard lock(mutex_);
+  Statement s(db_, "DELETE FROM annotations WHERE study_id = ? AND id = ?");
+  s.bind(1, study_id);
+  s.bind(2, id);
+  s.step();
+  return sqlite3_changes(db_) > 0;
 }
 
 std::vector<std::string> StudyStore::recover() {

@@ -27,6 +27,14 @@ struct StudyRecord {
   int64_t created_ms = 0, updated_ms = 0;  ///< Unix time
 };
 
+/// A reader's finding on a study; the body is the API's JSON (point, label, size, author).
+struct AnnotationRecord {
+  std::string id;  ///< 16 hex digits
+  std::string study_id;
+  std::string body;  ///< JSON object text
+  int64_t created_ms = 0, updated_ms = 0;
+};
+
 class StudyStore {
  public:
   /// Opens (creating if needed) DATA_DIR/colonflat.sqlite and DATA_DIR/studies/. Throws IoError.
@@ -48,6 +56,15 @@ class StudyStore {
   void set_queued(const std::string& id);
   /// Removes the record and the study's files. False if there was none.
   bool remove(const std::string& id);
+
+  /// Annotations, stored durably before these return (an acknowledged one survives a crash).
+  AnnotationRecord add_annotation(const std::string& study_id, const std::string& body);
+  [[nodiscard]] std::vector<AnnotationRecord> annotations(const std::string& study_id) const;
+  [[nodiscard]] std::optional<AnnotationRecord> annotation(const std::string& study_id,
+                                                           const std::string& id) const;
+  bool update_annotation(const std::string& study_id, const std::string& id,
+                         const std::string& body);
+  bool remove_annotation(const std::string& study_id, const std::string& id);
 
   /// After a restart: studies left running go back to the queue, or fail after two attempts;
   /// returns the ids of every queued study, oldest first, for the job runner.

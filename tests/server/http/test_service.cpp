@@ -2,6 +2,7 @@
 // from the small phantom through the API, then its tiles, links, views and errors; a restart.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <thread>
@@ -58,7 +59,8 @@ class Service : public ::testing::Test {
   }
   static void start() {
     server_ = new ServerProcess({"--data", (dir_->path() / "data").string(), "--import-root",
-                                 phantom_->parent_path().string(), "--backend", "cpu"});
+                                 phantom_->parent_path().string(), "--backend", "cpu",
+                                 "--no-access-log"});
   }
   static void wait_ready(const std::string& id) {
     auto c = server_->client();
@@ -253,6 +255,73 @@ TEST_F(Service, UploadedVolumeBecomesAStudy) {
   expect_problem(c.Get("/api/v1/studies/" + id), 404, "no study");
 }
 
+TEST_F(Service, AnnotationsAreFindingsWithA3dPointAndSize) {
+  auto c = server_->client();
+  const json finding = {
+      {"u", 20.0},
+      {"v", 300.0},
+      {"label", "sessile polyp"},
+      {"author", "reader-1"},
+      {"size", {{"from", {{"u", 19.0}, {"v", 299.0}}}, {"to", {{"u", 21.0}, {"v", 301.0}}}}}};
+  auto r = c.Post(api("/annotations"), finding.dump(), "application/json");
+  ASSERT_TRUE(r);
+  ASSERT_EQ(r->status, 201) << r->body;
+  const json a = body_json(r);
+  EXPECT_EQ(a["label"], "sessile polyp");
+  EXPECT_EQ(a["point_lps"].size(), 3u);
+  EXPECT_GT(a["size"]["mm"].get<double>(), 0.5);
+  EXPECT_EQ(a["size"]["kind"], "straight_3d");
+  const std::string aid = a["id"];
+  json changed = finding;
+  changed["label"] = "flat polyp";
+  auto put = c.Put(api("/annotations/" + aid), changed.dump(), "application/json");
+  ASSERT_TRUE(put);
+  EXPECT_EQ(body_json(put)["label"], "flat polyp");
+  expect_problem(c.Post(api("/annotations"), R"({"label": "no place"})", "application/json"), 400,
+                 "u and v");
+  expect_problem(c.Get(api("/annotations/0123456789abcdef")), 404, "no annotation");
+  auto list = c.Get(api("/annotations"));
+  EXPECT_EQ(body_json(list)["annotations"].size(), 1u);
+}
+
+TEST_F(Service, RepeatedTilesComeFromTheCacheAndShowInTheMetrics) {
+  auto c = server_->client();
+  for (int i = 0; i < 3; ++i) ASSERT_TRUE(c.Get(iiif("0,2048,256,256/128,/0/default.jpg")));
+  auto m = c.Get("/metrics");
+  ASSERT_TRUE(m);
+  EXPECT_NE(m->body.find("colonflat_tile_cache_hits_total"), std::string::npos);
+  EXPECT_NE(m->body.find("colonflat_http_request_seconds_bucket{route=\"iiif_tile\""),
+            std::string::npos);
+  const std::string sample = "\ncolonflat_tile_cache_hits_total ";
+  const auto at = m->body.find(sample);
+  ASSERT_NE(at, std::string::npos);
+  EXPECT_GE(std::stod(m->body.substr(at + sample.size())), 2.0);
+}
+
+TEST_F(Service, SixtyFourKeepAliveClientsAllGetAnswersPromptly) {
+  std::vector<std::thread> clients;
+  std::atomic<int> ok{0};
+  std::atomic<double> worst{0};
+  for (int i = 0; i < 64; ++i)
+    clients.emplace_back([&] {
+      auto c = server_->client();
+      c.set_keep_alive(true);
+      for (int k = 0; k < 3; ++k) {
+        const auto start = std::chrono::steady_clock::now();
+        auto r = c.Get(api(""));
+        const double s =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        double w = worst.load();
+        while (s > w && !worst.compare_exchange_weak(w, s)) {
+        }
+        if (r && r->status == 200) ++ok;
+      }
+    });
+  for (auto& t : clients) t.join();
+  EXPECT_EQ(ok.load(), 64 * 3);
+  EXPECT_LT(worst.load(), 3.0);  // no 5 s keep-alive stalls
+}
+
 TEST_F(Service, ReadyStudiesServeAgainAfterARestart) {
   delete server_;
   server_ = nullptr;
@@ -260,6 +329,28 @@ TEST_F(Service, ReadyStudiesServeAgainAfterARestart) {
   auto r = server_->client().Get(iiif("0,0,256,256/128,/0/default.png"));
   ASSERT_TRUE(r);
   EXPECT_EQ(r->status, 200) << r->body;
+  auto list = server_->client().Get(api("/annotations"));
+  ASSERT_TRUE(list);
+  EXPECT_EQ(body_json(list)["annotations"].size(), 1u);  // acknowledged, so kept
+}
+
+TEST(ServiceAccess, TokensGuardEveryRouteButHealth) {
+  testing::TempDir dir;
+  ServerProcess server({"--data", (dir.path() / "data").string(), "--read-token", "r-secret",
+                        "--write-token", "w-secret"});
+  auto c = server.client();
+  expect_problem(c.Get("/api/v1/studies"), 401, "bearer token");
+  EXPECT_EQ(c.Get("/healthz")->status, 200);
+  EXPECT_EQ(c.Get("/api/v1/studies", {{"Authorization", "Bearer r-secret"}})->status, 200);
+  expect_problem(
+      c.Post("/api/v1/studies", {{"Authorization", "Bearer r-secret"}}, "{}", "application/json"),
+      403, "only read");
+  auto w = c.Post("/api/v1/studies", {{"Authorization", "Bearer w-secret"}}, R"({"path": "x"})",
+                  "application/json");
+  ASSERT_TRUE(w);
+  EXPECT_EQ(w->status, 403) << w->body;  // past the token check: no import root configured
+  EXPECT_NE(w->body.find("import"), std::string::npos);
+  expect_problem(c.Get("/api/v1/studies", {{"Authorization", "Bearer wrong"}}), 401, "");
 }
 
 }  // namespace
