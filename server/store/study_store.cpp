@@ -127,8 +127,9 @@ StudyStore::StudyStore(const fs::path& data_dir) : data_dir_(data_dir) {
       "stage TEXT NOT NULL DEFAULT '', progress REAL NOT NULL DEFAULT 0, error TEXT NOT NULL "
       "DEFAULT '', input_name TEXT NOT NULL, attempts INTEGER NOT NULL DEFAULT 0, created_ms "
       "INTEGER NOT NULL, updated_ms INTEGER NOT NULL)");
-  exec("CREATE TABLE IF NOT EXISTS annotations (id TEXT PRIMARY KEY, study_id TEXT NOT NULL, "
-       "body TEXT NOT NULL, created_ms INTEGER NOT NULL, updated_ms INTEGER NOT NULL)");
+  exec(
+      "CREATE TABLE IF NOT EXISTS annotations (id TEXT PRIMARY KEY, study_id TEXT NOT NULL, "
+      "body TEXT NOT NULL, created_ms INTEGER NOT NULL, updated_ms INTEGER NOT NULL)");
   exec("CREATE INDEX IF NOT EXISTS annotations_by_study ON annotations (study_id)");
 }
 
@@ -296,9 +297,17 @@ std::vector<std::string> StudyStore::recover() {
     exec("UPDATE studies SET status = 'queued' WHERE status = 'running'");
   }
   std::vector<std::string> queued;
-  std::lock_guard lock(mutex_);
-  Statement s(db_, "SELECT id FROM studies WHERE status = 'queued' ORDER BY created_ms");
-  while (s.step()) queued.push_back(s.text(0));
+  {
+    std::lock_guard lock(mutex_);
+    Statement s(db_, "SELECT id FROM studies WHERE status = 'queued' ORDER BY created_ms");
+    while (s.step()) queued.push_back(s.text(0));
+  }
+  // What an interrupted precompute left (its staging directory) goes; the input stays.
+  for (const auto& id : queued) {
+    std::error_code ec;
+    for (const auto& entry : fs::directory_iterator(data_dir_ / "studies" / id, ec))
+      if (entry.path().filename() != "input") fs::remove_all(entry.path(), ec);
+  }
   return queued;
 }
 

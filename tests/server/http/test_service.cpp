@@ -355,3 +355,48 @@ TEST(ServiceAccess, TokensGuardEveryRouteButHealth) {
 
 }  // namespace
 }  // namespace colonflat
+
+namespace colonflat {
+namespace {
+
+TEST(ServiceRecovery, AJobKilledMidwayRunsAgainAfterTheRestart) {
+  testing::TempDir dir;
+  const fs::path phantom = testing::small_phantom_dir();
+  const std::vector<std::string> args = {"--data",         (dir.path() / "data").string(),
+                                         "--import-root",  phantom.parent_path().string(),
+                                         "--backend",      "cpu",
+                                         "--no-access-log"};
+  auto server = std::make_unique<ServerProcess>(args);
+  auto c = server->client();
+  const json request = {{"path", phantom.filename().string() + "/ct.nii.gz"}};
+  auto r = c.Post("/api/v1/studies", request.dump(), "application/json");
+  ASSERT_TRUE(r);
+  ASSERT_EQ(r->status, 202) << r->body;
+  const std::string id = json::parse(r->body)["id"];
+  for (int i = 0; i < 400; ++i) {  // until the precompute is under way
+    const json s = json::parse(c.Get("/api/v1/studies/" + id)->body);
+    if (s["status"] == "running" && s["progress"].get<double>() > 0) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(25));
+  }
+  server->kill(SIGKILL);  // a crash, mid-job
+  server = std::make_unique<ServerProcess>(args);
+  auto again = server->client();
+  json s;
+  for (int i = 0; i < 600; ++i) {
+    s = json::parse(again.Get("/api/v1/studies/" + id)->body);
+    if (s["status"] == "ready" || s["status"] == "failed") break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(250));
+  }
+  EXPECT_EQ(s["status"], "ready") << s.dump();
+  size_t entries = 0;  // input/ and study/: the killed run's staging directory is gone
+  for ([[maybe_unused]] const auto& e :
+       fs::directory_iterator(dir.path() / "data" / "studies" / id))
+    ++entries;
+  EXPECT_EQ(entries, 2u);
+  auto tile = again.Get("/iiif/3/" + id + "/0,0,256,256/64,/0/default.jpg");
+  ASSERT_TRUE(tile);
+  EXPECT_EQ(tile->status, 200);
+}
+
+}  // namespace
+}  // namespace colonflat
