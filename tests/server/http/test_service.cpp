@@ -322,16 +322,22 @@ TEST_F(Service, SixtyFourKeepAliveClientsAllGetAnswersPromptly) {
   EXPECT_LT(worst.load(), 3.0);  // no 5 s keep-alive stalls
 }
 
-TEST_F(Service, ReadyStudiesServeAgainAfterARestart) {
+TEST_F(Service, ReadyStudiesAndAnnotationsServeAgainAfterARestart) {
+  const json finding = {{"u", 30.0}, {"v", 500.0}, {"label", "kept"}};
+  auto posted = server_->client().Post(api("/annotations"), finding.dump(), "application/json");
+  ASSERT_TRUE(posted);
+  ASSERT_EQ(posted->status, 201) << posted->body;
+  const std::string aid = body_json(posted)["id"];
   delete server_;
   server_ = nullptr;
   start();
   auto r = server_->client().Get(iiif("0,0,256,256/128,/0/default.png"));
   ASSERT_TRUE(r);
   EXPECT_EQ(r->status, 200) << r->body;
-  auto list = server_->client().Get(api("/annotations"));
-  ASSERT_TRUE(list);
-  EXPECT_EQ(body_json(list)["annotations"].size(), 1u);  // acknowledged, so kept
+  auto kept = server_->client().Get(api("/annotations/" + aid));
+  ASSERT_TRUE(kept);
+  EXPECT_EQ(kept->status, 200);  // acknowledged, so kept
+  EXPECT_EQ(body_json(kept)["label"], "kept");
 }
 
 TEST(ServiceAccess, TokensGuardEveryRouteButHealth) {
