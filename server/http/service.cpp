@@ -317,6 +317,8 @@ struct Service::Impl {
     });
     annotation_routes(study);
     const std::string iiif = R"(/iiif/3/([0-9a-f]{16}))";
+    http.Get(study + R"(/tiles/(\d+)/(\d+)/(\d+)\.(png|jpg|webp))",
+             [this](const httplib::Request& req, httplib::Response& res) { xyz_tile(req, res); });
     http.Get(iiif, [](const httplib::Request& req, httplib::Response& res) {
       res.set_redirect(req.path + "/info.json", 303);  // IIIF level 1: the base URI leads to info
     });
@@ -418,11 +420,55 @@ struct Service::Impl {
   void iiif_image(const httplib::Request& req, httplib::Response& res) {
     const std::string id = req.matches[1];
     const auto s = opened(id);
-    const IiifImageRequest r = parse_image_request(
-        req.matches[2].str(), req.matches[3].str(), req.matches[4].str(), req.matches[5].str(),
-        s->full_width, s->full_height, IiifLimits{}, kRenderQualities);
+    serve_tile(req, res, id, *s,
+               parse_image_request(req.matches[2].str(), req.matches[3].str(), req.matches[4].str(),
+                                   req.matches[5].str(), s->full_width, s->full_height,
+                                   IiifLimits{}, kRenderQualities));
+  }
+
+  // The XYZ pyramid: 256-pixel tiles, level z_max at full resolution, each level below half the
+  // one above; edge tiles are as big as what is left of the image. The same tiles as IIIF's.
+  void xyz_tile(const httplib::Request& req, httplib::Response& res) {
+    const std::string id = req.matches[1];
+    const auto s = opened(id);
+    const auto number = [](const std::string& text) {
+      if (text.empty() || text.size() > 9)
+        throw InvalidInputError("bad tile coordinate '" + text + "'");
+      return std::stoll(text);
+    };
+    const int64_t z = number(req.matches[2]), x = number(req.matches[3]),
+                  y = number(req.matches[4]);
+    int z_max = 0;
+    while ((int64_t(256) << z_max) < std::max(s->full_width, s->full_height)) ++z_max;
+    if (z > z_max)
+      throw NotFound("level " + std::to_string(z) + " is beyond the finest, " +
+                     std::to_string(z_max));
+    const int64_t side = int64_t(256) << (z_max - z);
+    if (x * side >= s->full_width || y * side >= s->full_height)
+      throw NotFound("tile " + std::to_string(x) + "/" + std::to_string(y) + " is outside level " +
+                     std::to_string(z));
+    const int64_t w = std::min(side, s->full_width - x * side),
+                  h = std::min(side, s->full_height - y * side);
+    const int64_t out_w = std::max<int64_t>(1, (w * 256 + side - 1) / side),
+                  out_h = std::max<int64_t>(1, (h * 256 + side - 1) / side);
+    const std::string region = std::to_string(x * side) + "," + std::to_string(y * side) + "," +
+                               std::to_string(w) + "," + std::to_string(h);
+    const std::string quality = req.has_param("mode") ? req.get_param_value("mode") : "default";
+    serve_tile(req, res, id, *s,
+               parse_image_request(region, std::to_string(out_w) + "," + std::to_string(out_h), "0",
+                                   quality + "." + std::string(req.matches[5]), s->full_width,
+                                   s->full_height, IiifLimits{}, kRenderQualities));
+  }
+
+  void serve_tile(const httplib::Request& req, httplib::Response& res, const std::string& id,
+                  const OpenStudy& study, const IiifImageRequest& r) {
+    const OpenStudy* s = &study;  // the handlers' shared_ptr keeps it alive
+    // One tag for every spelling of the same tile (IIIF's canonical form); a ready study's tiles
+    // never change.
+    const std::string canonical =
+        canonical_request_path(r, s->full_width, s->full_height, IiifLimits{});
     const std::string etag =
-        "\"" + id + "-" + std::to_string(std::hash<std::string>{}(req.path)) + "\"";
+        "\"" + id + "-" + std::to_string(std::hash<std::string>{}(canonical)) + "\"";
     res.set_header("Cache-Control", "public, max-age=31536000, immutable");
     res.set_header("ETag", etag);
     if (req.get_header_value("If-None-Match") == etag) {
@@ -443,20 +489,19 @@ struct Service::Impl {
                  ? render::RenderMode::kEndoluminal
                  : render::parse_render_mode(r.quality);
     if (f.mode == render::RenderMode::kDistortion) f.shading.overlay = "log_area";
-    const auto bytes = tiles.get(
-        id + "/" + canonical_request_path(r, s->full_width, s->full_height, IiifLimits{}), [&] {
-          const auto start = std::chrono::steady_clock::now();
-          render::RgbaImage image;
-          {
-            std::lock_guard lock(render_mutex);
-            image = s->renderer->render_flat(f);
-          }
-          metrics.rendered(
-              std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-          const std::vector<uint8_t> encoded =
-              render::encode_image(image, render::parse_image_format(r.format));
-          return std::string(encoded.begin(), encoded.end());
-        });
+    const auto bytes = tiles.get(id + "/" + canonical, [&] {
+      const auto start = std::chrono::steady_clock::now();
+      render::RgbaImage image;
+      {
+        std::lock_guard lock(render_mutex);
+        image = s->renderer->render_flat(f);
+      }
+      metrics.rendered(
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+      const std::vector<uint8_t> encoded =
+          render::encode_image(image, render::parse_image_format(r.format));
+      return std::string(encoded.begin(), encoded.end());
+    });
     res.set_content(*bytes, format_media_type(r.format));
   }
 

@@ -134,6 +134,25 @@ TEST_F(Service, TilesDecodeAtTheirSizeAtSeveralLevelsAndFormats) {
   }
 }
 
+TEST_F(Service, XyzPyramidServesTheSameTilesAsIiif) {
+  auto c = server_->client();
+  const json info = body_json(c.Get(iiif("info.json")));
+  const int w = info["width"], h = info["height"];
+  int z_max = 0;
+  while ((256 << z_max) < std::max(w, h)) ++z_max;
+  auto top = c.Get(api("/tiles/0/0/0.png"));  // the whole colon in one tile
+  ASSERT_TRUE(top);
+  ASSERT_EQ(top->status, 200) << top->body;
+  EXPECT_EQ(decode(top->body).height, 256);
+  auto finest = c.Get(api("/tiles/" + std::to_string(z_max) + "/0/3.jpg"));
+  ASSERT_TRUE(finest);
+  ASSERT_EQ(finest->status, 200) << finest->body;
+  auto same = c.Get(iiif("0,768,256,256/256,/0/default.jpg"));
+  EXPECT_EQ(finest->get_header_value("ETag"), same->get_header_value("ETag"));
+  expect_problem(c.Get(api("/tiles/" + std::to_string(z_max + 1) + "/0/0.png")), 404, "level");
+  expect_problem(c.Get(api("/tiles/0/5/0.png")), 404, "outside");
+}
+
 TEST_F(Service, TilesCarryAnETagAndAnswer304) {
   auto c = server_->client();
   auto first = c.Get(iiif("0,0,256,256/256,/0/default.jpg"));
