@@ -24,7 +24,7 @@ RUNTIME_PACKAGES=(
 )
 WEB_TOOLS=(nodejs npm)
 # Peers that benchmarks compare against (bench/*.py, bench/*.sh): installed with --bench only.
-BENCH_PACKAGES=(python3-vtk9 python3-numpy time xvfb)  # xvfb: Debian's VTK renders through GLX only
+BENCH_PACKAGES=(python3-vtk9 python3-numpy time xvfb wrk nginx-light)  # xvfb: VTK renders through GLX only
 
 mode=build
 case "${1:-}" in

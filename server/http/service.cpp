@@ -168,6 +168,10 @@ struct Service::Impl {
 
   // The study's viewing state, opened on first use; Error if it is not ready.
   std::shared_ptr<OpenStudy> opened(const std::string& id) {
+    {  // the hot path of every tile: no database query once the study is open
+      std::lock_guard lock(open_mutex);
+      if (auto it = open.find(id); it != open.end()) return it->second;
+    }
     const auto record = store.get(id);
     if (!record) throw NotFound("no study '" + id + "'");
     if (record->status != StudyStatus::kReady)
@@ -613,6 +617,9 @@ Service::Service(ServiceConfig config) : impl_(std::make_unique<Impl>(std::move(
   const int threads = std::max(8, impl_->config.http_threads);
   http.new_task_queue = [threads] { return new httplib::ThreadPool(size_t(threads)); };
   http.set_keep_alive_timeout(impl_->config.keep_alive_timeout_s);
+  // The default closes a connection after 5 requests: a viewer fetching hundreds of tiles would
+  // reconnect all the time.
+  http.set_keep_alive_max_count(100000);
   http.set_default_headers({{"Access-Control-Allow-Origin", "*"}});  // IIIF level 1 needs CORS
   http.set_payload_max_length(size_t(impl_->config.max_upload_bytes));
   http.set_read_timeout(30, 0);
