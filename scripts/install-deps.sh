@@ -14,13 +14,14 @@ BUILD_PACKAGES=(
   libdcmtk-dev dcmtk
   libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev
   libsqlite3-dev sqlite3 libsuitesparse-dev
+  libzip-dev zip  # zip: the tests make archives with an independent tool
   libopenblas0-pthread  # CHOLMOD's supernodal kernels: 2.4x faster than reference BLAS
 )
 # Runtime-only list, used by the runtime stage of docker/Dockerfile (--runtime).
 RUNTIME_PACKAGES=(
   ca-certificates libgl1-mesa-dri libegl1 libgl1 libglx-mesa0
   libopenmesh1 libopenimageio2.4 libdcmtk17 libcpp-httplib0.11
-  libsqlite3-0 libcholmod3 libopenblas0-pthread zlib1g libssl3 libgomp1
+  libsqlite3-0 libcholmod3 libopenblas0-pthread libzip4 zlib1g libssl3 libgomp1
 )
 WEB_TOOLS=(nodejs npm)
 # Peers that benchmarks compare against (bench/*.py, bench/*.sh): installed with --bench only.

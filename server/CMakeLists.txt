@@ -8,9 +8,10 @@ target_include_directories(colonflat_app PUBLIC ${PROJECT_SOURCE_DIR})
 # our view of its classes differs from the library's (see ../shared/REFERENCE.md).
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
 find_package(SQLite3 REQUIRED)
 target_link_libraries(colonflat_app PUBLIC colonflat_core CLI11::CLI11 PkgConfig::HTTPLIB
-  SQLite::SQLite3 Threads::Threads)
+  SQLite::SQLite3 PkgConfig::LIBZIP Threads::Threads)
 add_executable(colonflat main.cpp)
 target_link_libraries(colonflat PRIVATE colonflat_app)
 set_target_properties(colonflat PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

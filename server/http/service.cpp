@@ -22,6 +22,7 @@
 #include "server/http/tile_cache.hpp"
 #include "server/jobs/job_runner.hpp"
 #include "server/store/study_store.hpp"
+#include "server/store/zip_import.hpp"
 
 // After every Eigen header: httplib.h brings <resolv.h>, whose _res macro breaks Eigen.
 #include <httplib.h>
@@ -550,10 +551,27 @@ struct Service::Impl {
     if (req.is_multipart_form_data()) {
       if (!req.has_file("file")) throw InvalidInputError("the upload has no 'file' part");
       const auto file = req.get_file_value("file");
-      input_name = safe_upload_name(file.filename);
-      fill = [file, input_name](const fs::path& dir) {
-        write_file_atomically(dir / input_name, file.content);
-      };
+      const std::string name = safe_upload_name(file.filename);
+      if (name.size() > 4 && name.compare(name.size() - 4, 4, ".zip") == 0) {
+        input_name = "dicom";
+        fill = [file](const fs::path& dir) {
+          const fs::path archive = dir / "upload.zip";
+          write_file_atomically(archive, file.content);
+          try {
+            unpack_zip(archive, dir / "dicom");
+          } catch (...) {
+            std::error_code ec;
+            fs::remove(archive, ec);
+            throw;
+          }
+          fs::remove(archive);
+        };
+      } else {
+        input_name = name;
+        fill = [file, name](const fs::path& dir) {
+          write_file_atomically(dir / name, file.content);
+        };
+      }
     } else {
       json body;
       try {
@@ -592,11 +610,12 @@ struct Service::Impl {
     if (base.empty() || base == "." || base == ".." ||
         base.find_first_of("/\\") != std::string::npos)
       throw InvalidInputError("the upload's file name '" + name + "' is not usable");
-    for (const char* ext : {".nii", ".nii.gz", ".mha"})
+    for (const char* ext : {".nii", ".nii.gz", ".mha", ".zip"})
       if (base.size() > std::strlen(ext) &&
           base.compare(base.size() - std::strlen(ext), std::string::npos, ext) == 0)
         return base;
-    throw InvalidInputError("the upload '" + base + "' is not a .nii, .nii.gz or .mha volume");
+    throw InvalidInputError("the upload '" + base +
+                            "' is not a .nii, .nii.gz or .mha volume or a .zip of a DICOM series");
   }
 
   fs::path import_path(const std::string& requested) const {

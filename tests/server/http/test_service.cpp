@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <cstdlib>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <thread>
@@ -272,6 +273,28 @@ TEST_F(Service, UploadedVolumeBecomesAStudy) {
   EXPECT_EQ(d->status, 204);
   EXPECT_FALSE(fs::exists(dir_->path() / "data" / "studies" / id));
   expect_problem(c.Get("/api/v1/studies/" + id), 404, "no study");
+}
+
+TEST_F(Service, ZippedDicomSeriesIsUnpackedValidatedAndQueued) {
+  // A zip of the phantom's DICOM series, made with the zip tool the test finds: libzip's own
+  // is used by the server; here any independent zipper will do.
+  const fs::path zip = dir_->path() / "series.zip";
+  const std::string command = "cd '" + (*phantom_ / "dicom").string() + "' && zip -q -r '" +
+                              zip.string() + "' . > /dev/null 2>&1";
+  if (std::system(command.c_str()) != 0) GTEST_SKIP() << "no zip tool";
+  auto c = server_->client();
+  httplib::MultipartFormDataItems upload = {
+      {"file", read_file_bytes(zip), "series.zip", "application/zip"}};
+  auto r = c.Post("/api/v1/studies", upload);
+  ASSERT_TRUE(r);
+  ASSERT_EQ(r->status, 202) << r->body;
+  const std::string id = body_json(r)["id"];
+  c.Post("/api/v1/studies/" + id + "/cancel", "", "application/json");
+  EXPECT_EQ(c.Delete("/api/v1/studies/" + id)->status, 204);
+  httplib::MultipartFormDataItems bomb = {
+      {"file", "PK\x03\x04 not a zip", "evil.zip", "application/zip"}};
+  expect_problem(c.Post("/api/v1/studies", bomb), 400, "zip");
+  EXPECT_EQ(body_json(c.Get("/api/v1/studies"))["studies"].size(), 1u);
 }
 
 TEST_F(Service, AnnotationsAreFindingsWithA3dPointAndSize) {
