@@ -14,7 +14,7 @@ BUILD_PACKAGES=(
   libdcmtk-dev dcmtk
   libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev
   libsqlite3-dev sqlite3 libsuitesparse-dev
-  libzip-dev zip  # zip: the tests make archives with an independent tool
+  libzip-dev zip openssl  # zip, openssl: the tests make archives and certificates
   libopenblas0-pthread  # CHOLMOD's supernodal kernels: 2.4x faster than reference BLAS
 )
 # Runtime-only list, used by the runtime stage of docker/Dockerfile (--runtime).

@@ -38,6 +38,8 @@ Command add_serve_command(CLI::App& app) {
   cmd->add_option(
       "--write-token", config->write_tokens,
       "Bearer token allowed to view and change (repeatable; also $COLONFLAT_WRITE_TOKENS)");
+  cmd->add_option("--tls-cert", config->tls_cert, "PEM certificate: serve HTTPS (with --tls-key)");
+  cmd->add_option("--tls-key", config->tls_key, "PEM private key of --tls-cert");
   cmd->add_flag("!--no-access-log", config->access_log, "No per-request log lines on stderr");
   return [cmd, config, import_root]() -> int {
     if (!*cmd) return -1;
@@ -54,8 +56,9 @@ Command add_serve_command(CLI::App& app) {
     running = &service;
     std::signal(SIGTERM, on_signal);
     std::signal(SIGINT, on_signal);
-    std::cout << "colonflat serve: listening on http://" << config->host << ":" << service.port()
-              << "/ (data " << config->data_dir.string() << ")" << std::endl;
+    std::cout << "colonflat serve: listening on " << (config->tls_cert.empty() ? "http" : "https")
+              << "://" << config->host << ":" << service.port() << "/ (data "
+              << config->data_dir.string() << ")" << std::endl;
     if (config->read_tokens.empty() && config->write_tokens.empty())
       std::cout << "colonflat serve: no tokens configured: only loopback clients are served"
                 << std::endl;

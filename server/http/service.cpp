@@ -101,11 +101,24 @@ void send_json(httplib::Response& res, const json& body, int status = 200) {
 
 }  // namespace
 
+// Plain HTTP, or HTTPS with the configured certificate (cpp-httplib's OpenSSL server).
+std::unique_ptr<httplib::Server> make_server(const ServiceConfig& c) {
+  if (c.tls_cert.empty() != c.tls_key.empty())
+    throw InvalidInputError("TLS needs both a certificate and its private key");
+  if (c.tls_cert.empty()) return std::make_unique<httplib::Server>();
+  auto tls = std::make_unique<httplib::SSLServer>(c.tls_cert.c_str(), c.tls_key.c_str());
+  if (!tls->is_valid())
+    throw IoError("TLS: cannot load the certificate " + c.tls_cert.string() + " or its key " +
+                  c.tls_key.string());
+  return tls;
+}
+
 struct Service::Impl {
   ServiceConfig config;
+  std::unique_ptr<httplib::Server> server;
+  httplib::Server& http;
   StudyStore store;
   JobRunner jobs;
-  httplib::Server http;
   TileCache tiles;
   Metrics metrics;
   AccessPolicy access;
@@ -114,6 +127,8 @@ struct Service::Impl {
 
   explicit Impl(ServiceConfig c)
       : config(std::move(c)),
+        server(make_server(config)),
+        http(*server),
         store(config.data_dir),
         jobs(store, config.job_workers),
         tiles(config.tile_cache_bytes),

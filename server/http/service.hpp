@@ -24,7 +24,10 @@ struct ServiceConfig {
   /// Bearer tokens (read: viewing; write: also uploads, deletes). None: loopback clients only.
   std::vector<std::string> read_tokens, write_tokens;
   size_t tile_cache_bytes = size_t(256) << 20;
-  bool access_log = true;  ///< one line per request on stderr: method, path, status, ms
+  bool access_log = true;
+  /// HTTPS when both are given (PEM files); otherwise plain HTTP, e.g. behind a TLS proxy.
+  std::filesystem::path tls_cert,
+      tls_key;  ///< one line per request on stderr: method, path, status, ms
 };
 
 class Service {

@@ -35,14 +35,17 @@ inline int free_port() {
 
 class ServerProcess {
  public:
-  explicit ServerProcess(std::vector<std::string> args) : port_(free_port()) {
+  /// `tls`: the server was given a certificate; the clients speak HTTPS without verifying it.
+  explicit ServerProcess(std::vector<std::string> args, bool tls = false)
+      : port_(free_port()), tls_(tls) {
     args.insert(args.begin(), {COLONFLAT_CLI, "serve", "--port", std::to_string(port_)});
     std::vector<char*> argv;
     for (auto& a : args) argv.push_back(a.data());
     argv.push_back(nullptr);
     if (::posix_spawn(&pid_, COLONFLAT_CLI, nullptr, nullptr, argv.data(), environ) != 0)
       throw std::runtime_error("cannot start colonflat serve");
-    httplib::Client client("127.0.0.1", port_);
+    httplib::Client client = this->client();
+    client.set_connection_timeout(1, 0);
     for (int i = 0; i < 300; ++i) {
       if (auto r = client.Get("/healthz"); r && r->status == 200) return;
       int status = 0;
@@ -61,8 +64,9 @@ class ServerProcess {
 
   [[nodiscard]] int port() const { return port_; }
   [[nodiscard]] httplib::Client client() const {
-    httplib::Client c("127.0.0.1", port_);
+    httplib::Client c((tls_ ? "https://127.0.0.1:" : "http://127.0.0.1:") + std::to_string(port_));
     c.set_read_timeout(120, 0);
+    if (tls_) c.enable_server_certificate_verification(false);
     return c;
   }
 
@@ -92,6 +96,7 @@ class ServerProcess {
 
  private:
   int port_;
+  bool tls_ = false;
   pid_t pid_ = -1;
 };
 

@@ -11,6 +11,7 @@
 #include "core/common/atomic_file.hpp"
 #include "core/render/image_encoding.hpp"
 #include "tests/support/phantom_cache.hpp"
+#include "tests/support/run_command.hpp"
 #include "tests/support/server_process.hpp"
 #include "tests/support/temp_dir.hpp"
 
@@ -444,6 +445,38 @@ TEST(ServiceRecovery, AJobKilledMidwayRunsAgainAfterTheRestart) {
   auto tile = again.Get("/iiif/3/" + id + "/0,0,256,256/64,/0/default.jpg");
   ASSERT_TRUE(tile);
   EXPECT_EQ(tile->status, 200);
+}
+
+TEST(ServiceTls, ServesHttpsWithTheConfiguredCertificate) {
+  testing::TempDir dir;
+  const std::string cert = (dir.path() / "cert.pem").string(),
+                    key = (dir.path() / "key.pem").string();
+  const std::string make =
+      "openssl req -x509 -newkey rsa:2048 -nodes -days 1 -subj /CN=localhost "
+      "-keyout '" +
+      key + "' -out '" + cert + "' > /dev/null 2>&1";
+  if (std::system(make.c_str()) != 0) GTEST_SKIP() << "no openssl tool to make a certificate";
+  ServerProcess server({"--data", (dir.path() / "data").string(), "--tls-cert", cert, "--tls-key",
+                        key, "--no-access-log"},
+                       true);
+  auto r = server.client().Get("/api/v1/studies");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 200);
+  httplib::Client plain("127.0.0.1", server.port());
+  plain.set_read_timeout(2, 0);
+  auto p = plain.Get("/api/v1/studies");
+  EXPECT_TRUE(!p || p->status != 200);  // no plain HTTP on the TLS port
+}
+
+TEST(ServiceTls, ABadCertificateStopsTheStartWithAReason) {
+  testing::TempDir dir;
+  std::ofstream(dir.path() / "cert.pem") << "not a certificate";
+  const testing::CommandResult r =
+      testing::run_colonflat("serve --data '" + (dir.path() / "data").string() +
+                             "' --port 0 --tls-cert '" + (dir.path() / "cert.pem").string() +
+                             "' --tls-key '" + (dir.path() / "cert.pem").string() + "'");
+  EXPECT_EQ(r.exit_code, 3) << r.output;
+  EXPECT_NE(r.output.find("TLS"), std::string::npos) << r.output;
 }
 
 }  // namespace
