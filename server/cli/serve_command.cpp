@@ -23,6 +23,7 @@ void on_signal(int) {
 Command add_serve_command(CLI::App& app) {
   auto config = std::make_shared<server::ServiceConfig>();
   auto import_root = std::make_shared<std::string>();
+  auto upload_mb = std::make_shared<int64_t>(2048);
   CLI::App* cmd =
       app.add_subcommand("serve", "Serve studies: precompute jobs, IIIF tiles, linked views");
   cmd->add_option("--data", config->data_dir,
@@ -38,12 +39,15 @@ Command add_serve_command(CLI::App& app) {
   cmd->add_option(
       "--write-token", config->write_tokens,
       "Bearer token allowed to view and change (repeatable; also $COLONFLAT_WRITE_TOKENS)");
+  cmd->add_option("--max-upload-mb", *upload_mb,
+                  "Largest accepted request body, MiB (default 2048)");
   cmd->add_option("--tls-cert", config->tls_cert, "PEM certificate: serve HTTPS (with --tls-key)");
   cmd->add_option("--tls-key", config->tls_key, "PEM private key of --tls-cert");
   cmd->add_flag("!--no-access-log", config->access_log, "No per-request log lines on stderr");
-  return [cmd, config, import_root]() -> int {
+  return [cmd, config, import_root, upload_mb]() -> int {
     if (!*cmd) return -1;
     config->import_root = *import_root;
+    config->max_upload_bytes = *upload_mb << 20;
     for (auto [variable, tokens] : {std::pair{"COLONFLAT_READ_TOKENS", &config->read_tokens},
                                     std::pair{"COLONFLAT_WRITE_TOKENS", &config->write_tokens}})
       if (const char* value = std::getenv(variable))

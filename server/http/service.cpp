@@ -163,6 +163,15 @@ struct Service::Impl {
                        : "this token may only read");
       return httplib::Server::HandlerResponse::Handled;
     });
+    // cpp-httplib's own refusals (413 over the payload limit, 404 no route, 400 malformed
+    // requests) come without a body: give them a problem too.
+    http.set_error_handler([](const httplib::Request& req, httplib::Response& res) {
+      if (!res.body.empty()) return;
+      const std::string detail = res.status == 413   ? "the request body is over the upload limit"
+                                 : res.status == 404 ? "no route for " + req.method + " " + req.path
+                                                     : "the request was refused";
+      send_problem(res, res.status, detail);
+    });
     http.set_logger([this](const httplib::Request& req, const httplib::Response& res) {
       const double ms = metrics.request_finished(route_kind(req.path), res.status);
       if (config.access_log)

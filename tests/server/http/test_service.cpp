@@ -468,6 +468,25 @@ TEST(ServiceTls, ServesHttpsWithTheConfiguredCertificate) {
   EXPECT_TRUE(!p || p->status != 200);  // no plain HTTP on the TLS port
 }
 
+TEST(ServiceLimits, OversizedTruncatedAndUnroutedRequestsAreProblems) {
+  testing::TempDir dir;
+  ServerProcess server(
+      {"--data", (dir.path() / "data").string(), "--max-upload-mb", "1", "--no-access-log"});
+  auto c = server.client();
+  httplib::MultipartFormDataItems big = {
+      {"file", std::string(2 << 20, 'x'), "big.nii", "application/octet-stream"}};
+  expect_problem(c.Post("/api/v1/studies", big), 413, "upload limit");
+  const std::string ct = read_file_bytes(testing::small_phantom_dir() / "ct.nii.gz");
+  httplib::MultipartFormDataItems cut = {
+      {"file", ct.substr(0, 100000), "ct.nii.gz", "application/gzip"}};
+  auto truncated = c.Post("/api/v1/studies", cut);
+  ASSERT_TRUE(truncated);
+  EXPECT_EQ(truncated->status, 400) << truncated->body;
+  expect_problem(c.Get("/api/v1/nothing"), 404, "no route");
+  EXPECT_EQ(json::parse(c.Get("/api/v1/studies")->body)["studies"].size(), 0u);
+  EXPECT_TRUE(fs::is_empty(dir.path() / "data" / "studies"));
+}
+
 TEST(ServiceTls, ABadCertificateStopsTheStartWithAReason) {
   testing::TempDir dir;
   std::ofstream(dir.path() / "cert.pem") << "not a certificate";
