@@ -23,6 +23,8 @@ RUN useradd --system --create-home --home-dir /var/lib/colonflat colonflat
 COPY --from=build /src/build/colonflat /usr/local/bin/colonflat
 COPY --from=build /src/shaders /usr/local/share/colonflat/shaders
 COPY --from=build /src/web /usr/local/share/colonflat/web
+# The renderer reads its GLSL at run time; without this it would fall back to the CPU.
+ENV COLONFLAT_SHADER_DIR=/usr/local/share/colonflat/shaders
 USER colonflat
 VOLUME ["/var/lib/colonflat/data"]
 WORKDIR /var/lib/colonflat
