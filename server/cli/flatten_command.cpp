@@ -57,6 +57,16 @@ void print_summary(const PrecomputeResult& r, const std::string& out) {
   for (const auto& w : r.warnings) std::cout << "  warning: " << w << "\n";
 }
 
+// Runs a job that writes a study, with a progress bar, then prints what it made.
+template <class Job>
+int run_with_progress(const std::string& out, Job&& job) {
+  ProgressBar bar;
+  const PrecomputeResult result = job(bar.callback());
+  bar.finish();
+  print_summary(result, out);
+  return 0;
+}
+
 void add_cut_option(CLI::App& cmd, std::vector<double>& cut) {
   cmd.add_option("--cut", cut,
                  "Side of the colon the cut runs along, an LPS direction x,y,z (default 0,-1,0: "
@@ -95,12 +105,9 @@ Command add_flatten_command(CLI::App& app) {
     args->options.centerline.rectum_hint_lps = point_option(args->rectum, "--rectum");
     if (auto cut = point_option(args->cut, "--cut"))
       args->options.conformal.cut_direction_lps = *cut;
-    ProgressBar bar;
-    const PrecomputeResult result =
-        run_precompute(args->input, args->out, args->options, bar.callback());
-    bar.finish();
-    print_summary(result, args->out);
-    return 0;
+    return run_with_progress(args->out, [&](const ProgressFn& progress) {
+      return run_precompute(args->input, args->out, args->options, progress);
+    });
   };
 }
 
@@ -122,12 +129,9 @@ Command add_flatten_mesh_command(CLI::App& app) {
     args->options.annulus.rectum_hint_lps = point_option(args->rectum, "--rectum");
     if (auto cut = point_option(args->cut, "--cut"))
       args->options.conformal.cut_direction_lps = *cut;
-    ProgressBar bar;
-    const PrecomputeResult result =
-        run_flatten_mesh(args->mesh, args->out, args->options, bar.callback());
-    bar.finish();
-    print_summary(result, args->out);
-    return 0;
+    return run_with_progress(args->out, [&](const ProgressFn& progress) {
+      return run_flatten_mesh(args->mesh, args->out, args->options, progress);
+    });
   };
 }
 
