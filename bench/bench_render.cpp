@@ -30,6 +30,7 @@
 #include "core/render/image_encoding.hpp"
 #include "core/render/renderer.hpp"
 #include "core/study/study_scene.hpp"
+#include "tests/core/render/grid_faces.hpp"
 
 namespace {
 using namespace colonflat;
@@ -125,14 +126,7 @@ std::shared_ptr<render::RenderScene> tube_scene(const phantom::Phantom& p, doubl
       log_area[i] = float(0.2 * std::sin(theta) * std::cos(s / 50.0));
     }
   }
-  m.faces.resize(2 * cols * (rows - 1), 3);
-  int f = 0;
-  for (int r = 0; r + 1 < rows; ++r)
-    for (int c = 0; c < cols; ++c) {
-      const int a = r * (cols + 1) + c, b = a + 1, d = a + cols + 1, e = d + 1;
-      m.faces.row(f++) << a, b, e;
-      m.faces.row(f++) << a, e, d;
-    }
+  m.faces = testing::grid_faces(rows, cols);
   m.scalars["log_area"] = log_area;
   scene->camera_path.resize(n, 3);
   for (int i = 0; i < n; ++i) scene->camera_path.row(i) = cl[i].point_lps.cast<float>();

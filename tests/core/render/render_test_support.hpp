@@ -24,6 +24,7 @@
 
 #include "core/render/image_encoding.hpp"
 #include "core/render/renderer.hpp"
+#include "tests/core/render/grid_faces.hpp"
 
 namespace colonflat::testing {
 
@@ -117,14 +118,7 @@ inline render::FlatMesh make_cylinder_mesh(const CylinderSpec& spec) {
       log_area[i] = float(0.3 * std::sin(angle * kPi / 180.0));
       k[i] = float(1.0 + 0.2 * z / spec.length_mm);
     }
-  m.faces.resize(2 * cols * (rows - 1), 3);
-  int f = 0;
-  for (int r = 0; r + 1 < rows; ++r)
-    for (int c = 0; c < cols; ++c) {
-      const int a = r * (cols + 1) + c, b = a + 1, d = a + cols + 1, e = d + 1;
-      m.faces.row(f++) << a, b, e;
-      m.faces.row(f++) << a, e, d;
-    }
+  m.faces = grid_faces(rows, cols);
   m.scalars["log_area"] = log_area;
   m.scalars["K"] = k;
   return m;
