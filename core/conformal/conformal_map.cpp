@@ -105,7 +105,8 @@ FlatMap ConformalSolver::flatten(double height_mm, const Eigen::Vector3d& cut_di
   watch.record(map.timings_s, "cut");
   map.height = height_mm;
   map.width = s.pair.period * height_mm;
-  map.distortion = measure_distortion(cut.points, cut.triangles, cut.uv, map.width, map.height);
+  map.distortion =
+      measure_distortion(cut.points, cut.triangles, cut.uv, map.width, map.height, &map.local);
   watch.record(map.timings_s, "metrics");
   map.mesh = surface_mesh_from(cut.points, cut.triangles);
   map.uv = std::move(cut.uv);

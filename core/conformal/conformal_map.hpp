@@ -30,7 +30,7 @@ struct ConformalOptions {
 /// Means and percentiles are weighted by 3D face area (the map's quality per mm² of colon wall,
 /// whatever the meshing density).
 struct DistortionReport {
-  double qc_mean = 0;  ///< area-weighted mean of K = σmax/σmin per face
+  double qc_mean = 0;             ///< area-weighted mean of K = σmax/σmin per face
   double qc_p95 = 0, qc_max = 0;  ///< over the faces whose image is not degenerate
   /// Faces whose image has the opposite orientation (among those not degenerate).
   size_t flipped_faces = 0;
@@ -60,6 +60,13 @@ struct ConformalStats {
   double conformal_energy = 0;
 };
 
+/// Per vertex of a map: K = σmax/σmin and the log area factor log((a2d/A2d)/(a3d/A3d)) of the
+/// faces around it, averaged weighted by 3D face area — what a distortion overlay shows.
+/// Collapsed faces count as K = 1e6 and log factor −30.
+struct VertexDistortion {
+  std::vector<float> qc, log_area;
+};
+
 /// The cut mesh with its rectangle coordinates. The mesh has disk topology: vertices on the
 /// seam are duplicated (one copy at u = 0, one at u = W). The map preserves the input's
 /// orientation (with normals into the lumen, the image is the wall seen from inside).
@@ -72,6 +79,7 @@ struct FlatMap {
   std::vector<int> input_vertex;
   std::vector<int> seam_twin;  ///< per vertex: its other copy across the seam, or -1
   DistortionReport distortion;
+  VertexDistortion local;  ///< per vertex of `mesh`; unchanged when the map is scaled
   ConformalStats stats;
   std::vector<std::pair<std::string, double>> timings_s;  ///< per solve / step
 };
@@ -127,13 +135,5 @@ class ConformalSolver {
 /// Per-face quasi-conformal distortion, flips, area distortion, modulus and coverage of a map.
 DistortionReport measure_distortion(const SurfaceMesh& mesh, const std::vector<Eigen::Vector2d>& uv,
                                     double width, double height);
-
-/// Per vertex of `mesh` (shape: uv.size() == mesh.n_vertices()): K = σmax/σmin and the log area
-/// factor log((a2d/A2d)/(a3d/A3d)) of the faces around it, averaged weighted by 3D face area —
-/// what a distortion overlay shows. Collapsed faces count as K = 1e6 and log factor −30.
-struct VertexDistortion {
-  std::vector<float> qc, log_area;
-};
-VertexDistortion vertex_distortion(const SurfaceMesh& mesh, const std::vector<Eigen::Vector2d>& uv);
 
 }  // namespace colonflat

@@ -73,12 +73,39 @@ double weighted_percentile(std::vector<std::pair<double, double>>& value_weight,
   return first != value_weight.end() ? first->first : value_weight.back().first;
 }
 
+// Per vertex: K and the log area factor of its faces, weighted by 3D area; collapsed faces count
+// as K = 1e6 and log factor −30, so an overlay shows them.
+VertexDistortion spread_to_vertices(const std::vector<FaceMeasure>& faces,
+                                    const std::vector<Triangle>& triangles, size_t vertices,
+                                    double a2, double a3) {
+  constexpr double kCollapsedK = 1e6, kCollapsedLog = -30;
+  std::vector<double> k(vertices, 0), log_area(vertices, 0), weight(vertices, 0);
+  for (size_t f = 0; f < faces.size(); ++f) {
+    const FaceMeasure& m = faces[f];
+    const double ratio = (m.area2d / a2) / (m.area3d / a3);
+    const bool collapsed = !(ratio > kDegenerateRatio);
+    for (int c = 0; c < 3; ++c) {
+      const size_t j = size_t(triangles[f][size_t(c)]);
+      k[j] += m.area3d * (collapsed ? kCollapsedK : std::min(m.k, kCollapsedK));
+      log_area[j] += m.area3d * (collapsed ? kCollapsedLog : std::log(ratio));
+      weight[j] += m.area3d;
+    }
+  }
+  VertexDistortion out{std::vector<float>(vertices, 1.0f), std::vector<float>(vertices, 0.0f)};
+  for (size_t j = 0; j < vertices; ++j)
+    if (weight[j] > 0) {
+      out.qc[j] = float(k[j] / weight[j]);
+      out.log_area[j] = float(log_area[j] / weight[j]);
+    }
+  return out;
+}
+
 }  // namespace
 
 DistortionReport measure_distortion(const std::vector<Eigen::Vector3d>& points,
                                     const std::vector<Triangle>& triangles,
                                     const std::vector<Eigen::Vector2d>& uv, double width,
-                                    double height) {
+                                    double height, VertexDistortion* local) {
   std::vector<FaceMeasure> faces(triangles.size());
 #pragma omp parallel for schedule(static) if (long(triangles.size()) > kParallelItems)
   for (long f = 0; f < long(triangles.size()); ++f) {
@@ -115,6 +142,7 @@ DistortionReport measure_distortion(const std::vector<Eigen::Vector3d>& points,
   r.area_log_p95 = weighted_percentile(log_weight, 0.95);
   r.modulus = height > 0 ? width / height : 0;
   r.coverage = width * height > 0 ? a2_abs / (width * height) : 0;
+  if (local) *local = spread_to_vertices(faces, triangles, points.size(), a2, a3);
   return r;
 }
 
@@ -148,7 +176,8 @@ std::vector<char> folded_faces(const TriMesh& mesh, const HarmonicPair& pair) {
   std::vector<char> folded(nf, 0);
   for (size_t f = 0; f < nf; ++f) {
     const double ratio = (std::abs(area2[f]) / total2) / (area3[f] / total3);
-    folded[f] = area2[f] == 0 || !std::isfinite(ratio) || (area2[f] < 0 && ratio > kDegenerateRatio);
+    folded[f] =
+        area2[f] == 0 || !std::isfinite(ratio) || (area2[f] < 0 && ratio > kDegenerateRatio);
   }
   return folded;
 }
@@ -165,55 +194,6 @@ DistortionReport measure_distortion(const SurfaceMesh& mesh, const std::vector<E
   for (size_t v = 0; v < compact_uv.size(); ++v)
     compact_uv[v] = uv[size_t(arrays.source_vertex[v])];
   return conformal::measure_distortion(arrays.points, arrays.triangles, compact_uv, width, height);
-}
-
-}  // namespace colonflat
-
-namespace colonflat {
-
-VertexDistortion vertex_distortion(const SurfaceMesh& mesh,
-                                   const std::vector<Eigen::Vector2d>& uv) {
-  if (uv.size() != mesh.n_vertices())
-    throw InvalidInputError("vertex_distortion: " + std::to_string(uv.size()) + " uv for " +
-                            std::to_string(mesh.n_vertices()) + " vertices");
-  constexpr double kCollapsedK = 1e6, kCollapsedLog = -30;
-  std::vector<conformal::FaceMeasure> faces;
-  faces.reserve(mesh.n_faces());
-  double a3 = 0, a2 = 0;
-  auto point = [&](SurfaceMesh::VertexHandle v) {
-    const auto& p = mesh.point(v);
-    return Eigen::Vector3d(p[0], p[1], p[2]);
-  };
-  for (auto f : mesh.faces()) {
-    auto h = mesh.halfedge_handle(f);
-    const auto v0 = mesh.from_vertex_handle(h), v1 = mesh.to_vertex_handle(h),
-               v2 = mesh.to_vertex_handle(mesh.next_halfedge_handle(h));
-    faces.push_back(conformal::measure_face(point(v0), point(v1), point(v2), uv[size_t(v0.idx())],
-                                            uv[size_t(v1.idx())], uv[size_t(v2.idx())]));
-    a3 += faces.back().area3d;
-    a2 += faces.back().area2d;
-  }
-  std::vector<double> k(mesh.n_vertices(), 0), log_area(mesh.n_vertices(), 0),
-      weight(mesh.n_vertices(), 0);
-  size_t i = 0;
-  for (auto f : mesh.faces()) {
-    const conformal::FaceMeasure& m = faces[i++];
-    const double ratio = (m.area2d / a2) / (m.area3d / a3);
-    const bool collapsed = !(ratio > conformal::kDegenerateRatio);
-    for (auto v : mesh.fv_range(f)) {
-      const size_t j = size_t(v.idx());
-      k[j] += m.area3d * (collapsed ? kCollapsedK : std::min(m.k, kCollapsedK));
-      log_area[j] += m.area3d * (collapsed ? kCollapsedLog : std::log(ratio));
-      weight[j] += m.area3d;
-    }
-  }
-  VertexDistortion out{std::vector<float>(k.size(), 1.0f), std::vector<float>(k.size(), 0.0f)};
-  for (size_t j = 0; j < k.size(); ++j)
-    if (weight[j] > 0) {
-      out.qc[j] = float(k[j] / weight[j]);
-      out.log_area[j] = float(log_area[j] / weight[j]);
-    }
-  return out;
 }
 
 }  // namespace colonflat

@@ -9,10 +9,11 @@
 
 namespace colonflat::conformal {
 
+/// With `local`, also the per-vertex distortion (FlatMap::local), from the same face measures.
 DistortionReport measure_distortion(const std::vector<Eigen::Vector3d>& points,
                                     const std::vector<Triangle>& triangles,
                                     const std::vector<Eigen::Vector2d>& uv, double width,
-                                    double height);
+                                    double height, VertexDistortion* local = nullptr);
 
 /// Per face: whether its image under (ψ, φ) (ψ unwrapped within the face) is turned over or
 /// (numerically) collapsed; the cut cannot change this, since it only subdivides faces.

@@ -35,7 +35,6 @@ FlattenedSegment flatten_segment(const SurfaceMesh& annulus, SurfaceMesh::Halfed
   }
   report_progress(progress, "camera registration", 0.97);
   out.cameras = register_cameras(out.map, out.centerline);
-  out.local = vertex_distortion(out.map.mesh, out.map.uv);
   return out;
 }
 
@@ -50,8 +49,8 @@ FlatMeshFile flat_mesh_file(const FlattenedSegment& s) {
   f.uv.reserve(s.map.uv.size());
   for (const auto& p : s.map.uv) f.uv.push_back(p.cast<float>());
   f.arclength_mm = s.cameras.arclength_mm;
-  f.qc = s.local.qc;
-  f.log_area = s.local.log_area;
+  f.qc = s.map.local.qc;
+  f.log_area = s.map.local.log_area;
   f.triangles.reserve(mesh.n_faces());
   for (auto face : mesh.faces()) {
     std::array<int32_t, 3> t{};

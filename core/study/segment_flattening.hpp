@@ -15,7 +15,6 @@ struct FlattenedSegment {
   FlatMap map;            ///< v ∈ [0, H], H = the centerline's length (mm)
   Centerline centerline;  ///< the camera path: the CT's, or derived from the map
   CameraRegistration cameras;
-  VertexDistortion local;  ///< per vertex of map.mesh
 };
 
 /// Flattens the annulus (boundary `rectum` at v = 0, `cecum` at v = H). With a centerline, H is
