@@ -44,7 +44,8 @@ struct OpenStudy {
   int64_t full_width = 0, full_height = kIiifFullHeight;
 };
 
-json record_json(const StudyRecord& r, const StudyStore& store) {
+// The record as the API shows it; `metrics` (from study.json) only when the study is ready.
+json record_json(const StudyRecord& r, const json& metrics) {
   json j = {{"id", r.id},
             {"status", to_string(r.status)},
             {"stage", r.stage},
@@ -54,16 +55,7 @@ json record_json(const StudyRecord& r, const StudyStore& store) {
             {"updated_ms", r.updated_ms},
             {"url", "/api/v1/studies/" + r.id},
             {"iiif", "/iiif/3/" + r.id + "/info.json"}};
-  if (r.status == StudyStatus::kReady) {
-    try {
-      const json study = json::parse(read_file_bytes(store.study_dir(r.id) / "study.json"));
-      for (const char* key : {"colon_length_mm", "rectangle", "distortion", "segments",
-                              "genus_before", "genus_after", "timings_s", "warnings"})
-        if (study.contains(key)) j[key] = study[key];
-    } catch (const std::exception&) {
-      j["error"] = "study.json unreadable";
-    }
-  }
+  if (metrics.is_object()) j.update(metrics);
   return j;
 }
 
@@ -124,6 +116,7 @@ struct Service::Impl {
   AccessPolicy access;
   std::mutex open_mutex, render_mutex;
   std::map<std::string, std::shared_ptr<OpenStudy>> open;
+  std::map<std::string, json> ready_metrics;  // study.json's summary, read once per ready study
 
   explicit Impl(ServiceConfig c)
       : config(std::move(c)),
@@ -191,6 +184,25 @@ struct Service::Impl {
     return "other";
   }
 
+  json record(const StudyRecord& r) {
+    if (r.status != StudyStatus::kReady) return record_json(r, json());
+    std::lock_guard lock(open_mutex);
+    auto it = ready_metrics.find(r.id);
+    if (it == ready_metrics.end()) {
+      json metrics = json::object();
+      try {
+        const json study = json::parse(read_file_bytes(store.study_dir(r.id) / "study.json"));
+        for (const char* key : {"colon_length_mm", "rectangle", "distortion", "segments",
+                                "genus_before", "genus_after", "timings_s", "warnings"})
+          if (study.contains(key)) metrics[key] = study[key];
+      } catch (const std::exception&) {
+        return record_json(r, {{"error", "study.json unreadable"}});  // not cached: may heal
+      }
+      it = ready_metrics.emplace(r.id, std::move(metrics)).first;
+    }
+    return record_json(r, it->second);
+  }
+
   // The study's viewing state, opened on first use; Error if it is not ready.
   std::shared_ptr<OpenStudy> opened(const std::string& id) {
     {  // the hot path of every tile: no database query once the study is open
@@ -250,7 +262,7 @@ struct Service::Impl {
     });
     http.Get("/api/v1/studies", [this](const httplib::Request&, httplib::Response& res) {
       json list = json::array();
-      for (const auto& r : store.list()) list.push_back(record_json(r, store));
+      for (const auto& r : store.list()) list.push_back(record(r));
       send_json(res, {{"studies", list}});
     });
     http.Post("/api/v1/studies", [this](const httplib::Request& req, httplib::Response& res) {
@@ -260,7 +272,7 @@ struct Service::Impl {
     http.Get(study, [this](const httplib::Request& req, httplib::Response& res) {
       const auto r = store.get(req.matches[1]);
       if (!r) throw NotFound("no study '" + std::string(req.matches[1]) + "'");
-      send_json(res, record_json(*r, store));
+      send_json(res, record(*r));
     });
     http.Delete(study, [this](const httplib::Request& req, httplib::Response& res) {
       const std::string id = req.matches[1];
@@ -268,6 +280,7 @@ struct Service::Impl {
       {
         std::lock_guard lock(open_mutex);
         open.erase(id);
+        ready_metrics.erase(id);
       }
       tiles.erase_prefix(id + "/");
       if (!store.remove(id)) throw NotFound("no study '" + id + "'");
@@ -276,7 +289,7 @@ struct Service::Impl {
     http.Post(study + "/cancel", [this](const httplib::Request& req, httplib::Response& res) {
       if (!jobs.cancel(req.matches[1]))
         throw Conflict("study '" + std::string(req.matches[1]) + "' has no job to cancel");
-      send_json(res, record_json(*store.get(req.matches[1]), store), 202);
+      send_json(res, record(*store.get(req.matches[1])), 202);
     });
     http.Get(study + "/events",
              [this](const httplib::Request& req, httplib::Response& res) { events(req, res); });
@@ -554,7 +567,7 @@ struct Service::Impl {
           const uint64_t version = jobs.version();
           const auto r = store.get(id);
           if (!r) return false;
-          const std::string data = record_json(*r, store).dump();
+          const std::string data = record(*r).dump();
           if (data != seen) {
             const std::string event = "event: " + to_string(r->status) + "\ndata: " + data + "\n\n";
             if (!sink.write(event.data(), event.size())) return false;
@@ -626,7 +639,7 @@ struct Service::Impl {
     }
     jobs.enqueue(r.id);
     res.set_header("Location", "/api/v1/studies/" + r.id);
-    send_json(res, record_json(*store.get(r.id), store), 202);
+    send_json(res, record(*store.get(r.id)), 202);
   }
 
   static std::string safe_upload_name(const std::string& name) {
