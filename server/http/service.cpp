@@ -8,6 +8,8 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 
+#include <sys/socket.h>
+
 #include "core/common/atomic_file.hpp"
 #include "core/common/errors.hpp"
 #include "core/io/volume_io.hpp"
@@ -107,6 +109,7 @@ std::unique_ptr<httplib::Server> make_server(const ServiceConfig& c) {
 
 struct Service::Impl {
   ServiceConfig config;
+  int listen_socket = -1;
   std::unique_ptr<httplib::Server> server;
   httplib::Server& http;
   StudyStore store;
@@ -676,6 +679,16 @@ Service::Service(ServiceConfig config) : impl_(std::make_unique<Impl>(std::move(
   // The default closes a connection after 5 requests: a viewer fetching hundreds of tiles would
   // reconnect all the time.
   http.set_keep_alive_max_count(100000);
+  // cpp-httplib writes the headers and the body separately: with Nagle on, the body waits for the
+  // peer's delayed ACK (40 ms), which was the whole p95/p99 tail of cached tiles.
+  http.set_tcp_nodelay(true);
+  // The library's default sets SO_REUSEPORT, which lets a second server bind the same port and
+  // silently take half of the connections; SO_REUSEADDR alone still allows a quick restart.
+  http.set_socket_options([impl = impl_.get()](socket_t sock) {
+    int yes = 1;
+    setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof(yes));
+    if (impl->listen_socket < 0) impl->listen_socket = sock;
+  });
   http.set_default_headers({{"Access-Control-Allow-Origin", "*"}});  // IIIF level 1 needs CORS
   http.set_payload_max_length(size_t(impl_->config.max_upload_bytes));
   http.set_read_timeout(30, 0);
@@ -686,11 +699,18 @@ Service::~Service() { stop(); }
 
 bool Service::bind() {
   auto& c = impl_->config;
+  bool bound = false;
   if (c.port == 0) {
     c.port = impl_->http.bind_to_any_port(c.host);
-    return c.port > 0;
+    bound = c.port > 0;
+  } else {
+    bound = impl_->http.bind_to_port(c.host, c.port);
   }
-  return impl_->http.bind_to_port(c.host, c.port);
+  // cpp-httplib listens with a backlog of 5: when 64 clients connect at once the kernel drops
+  // handshakes past it, and their first requests wait for a retransmit (0.2-1 s, the cached
+  // tiles' p99). Listening again on a listening socket only resizes its queue.
+  if (bound && impl_->listen_socket >= 0) ::listen(impl_->listen_socket, 1024);
+  return bound;
 }
 
 void Service::serve() { impl_->http.listen_after_bind(); }
