@@ -1,5 +1,7 @@
 #include "server/http/service.hpp"
 
+#include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cstring>
 #include <fstream>
@@ -44,6 +46,7 @@ struct OpenStudy {
   std::shared_ptr<const StudyView> view;
   std::unique_ptr<render::Renderer> renderer;
   int64_t full_width = 0, full_height = kIiifFullHeight;
+  uint64_t last_used = 0;  ///< Impl::open_clock at the latest request; guarded by open_mutex
 };
 
 // The record as the API shows it; `metrics` (from study.json) only when the study is ready.
@@ -118,7 +121,9 @@ struct Service::Impl {
   Metrics metrics;
   AccessPolicy access;
   std::mutex open_mutex, render_mutex;
-  std::map<std::string, std::shared_ptr<OpenStudy>> open;
+  std::map<std::string, std::shared_ptr<OpenStudy>> open;  // at most config.max_open_studies
+  uint64_t open_clock = 0;  // guarded by open_mutex
+  std::atomic<uint64_t> studies_closed{0};
   std::map<std::string, json> ready_metrics;  // study.json's summary, read once per ready study
 
   explicit Impl(ServiceConfig c)
@@ -206,19 +211,33 @@ struct Service::Impl {
     return record_json(r, it->second);
   }
 
+  size_t open_count() {
+    std::lock_guard lock(open_mutex);
+    return open.size();
+  }
+
   // The study's viewing state, opened on first use; Error if it is not ready.
   std::shared_ptr<OpenStudy> opened(const std::string& id) {
     {  // the hot path of every tile: no database query once the study is open
       std::lock_guard lock(open_mutex);
-      if (auto it = open.find(id); it != open.end()) return it->second;
+      if (auto it = open.find(id); it != open.end()) {
+        it->second->last_used = ++open_clock;
+        return it->second;
+      }
     }
     const auto record = store.get(id);
     if (!record) throw NotFound("no study '" + id + "'");
     if (record->status != StudyStatus::kReady)
       throw Conflict("study '" + id + "' is " + to_string(record->status) + ", not ready");
+    std::shared_ptr<OpenStudy> evicted;  // released after the lock: it may wait for a render
     std::lock_guard lock(open_mutex);
     if (auto it = open.find(id); it != open.end()) return it->second;
-    auto s = std::make_shared<OpenStudy>();
+    // A renderer holds the CT as a texture and its own GL context: drop it under the render
+    // lock, never in the middle of another study's draw.
+    std::shared_ptr<OpenStudy> s(new OpenStudy, [this](OpenStudy* p) {
+      std::lock_guard render_lock(render_mutex);
+      delete p;
+    });
     s->view = std::make_shared<const StudyView>(open_study(store.study_dir(id)));
     render::RendererOptions options;
     options.backend = config.render_backend == "cpu"   ? render::Backend::kCpu
@@ -229,6 +248,15 @@ struct Service::Impl {
     s->renderer->set_scene(s->view->segments.front().scene);
     s->full_width =
         std::max<int64_t>(1, std::llround(kIiifFullHeight * mesh.width_mm / mesh.height_mm));
+    if (open.size() >= size_t(std::max(1, config.max_open_studies))) {
+      auto oldest = std::min_element(open.begin(), open.end(), [](const auto& a, const auto& b) {
+        return a.second->last_used < b.second->last_used;
+      });
+      evicted = std::move(oldest->second);
+      open.erase(oldest);
+      ++studies_closed;
+    }
+    s->last_used = ++open_clock;
     open[id] = s;
     return s;
   }
@@ -260,7 +288,9 @@ struct Service::Impl {
                               {"colonflat_tile_cache_misses_total", double(t.misses)},
                               {"colonflat_tile_cache_coalesced_total", double(t.coalesced)},
                               {"colonflat_tile_cache_bytes", double(t.bytes)},
-                              {"colonflat_job_queue_depth", double(jobs.queue_depth())}}),
+                              {"colonflat_job_queue_depth", double(jobs.queue_depth())},
+                              {"colonflat_open_studies", double(open_count())},
+                              {"colonflat_studies_closed_total", double(studies_closed)}}),
           "text/plain; version=0.0.4");
     });
     http.Get("/api/v1/studies", [this](const httplib::Request&, httplib::Response& res) {

@@ -24,10 +24,12 @@ struct ServiceConfig {
   /// Bearer tokens (read: viewing; write: also uploads, deletes). None: loopback clients only.
   std::vector<std::string> read_tokens, write_tokens;
   size_t tile_cache_bytes = size_t(256) << 20;
-  bool access_log = true;
+  /// Studies kept open for viewing (each holds its CT, scene and renderer: ~0.1-1 GB); the least
+  /// recently used one is closed when another is opened, and reopens on its next request.
+  int max_open_studies = 4;
+  bool access_log = true;  ///< one line per request on stderr: method, path, status, ms
   /// HTTPS when both are given (PEM files); otherwise plain HTTP, e.g. behind a TLS proxy.
-  std::filesystem::path tls_cert,
-      tls_key;  ///< one line per request on stderr: method, path, status, ms
+  std::filesystem::path tls_cert, tls_key;
 };
 
 class Service {

@@ -62,7 +62,7 @@ class Service : public ::testing::Test {
   static void start() {
     server_ = new ServerProcess({"--data", (dir_->path() / "data").string(), "--import-root",
                                  phantom_->parent_path().string(), "--backend", "cpu",
-                                 "--no-access-log"});
+                                 "--no-access-log", "--max-open-studies", "1"});
   }
   static void wait_ready(const std::string& id) {
     auto c = server_->client();
@@ -381,6 +381,66 @@ TEST_F(Service, ReadyStudiesAndAnnotationsServeAgainAfterARestart) {
   ASSERT_TRUE(kept);
   EXPECT_EQ(kept->status, 200);  // acknowledged, so kept
   EXPECT_EQ(body_json(kept)["label"], "kept");
+}
+
+double metric(const std::string& text, const std::string& name) {
+  const size_t at = text.find("\n" + name + " ");
+  return at == std::string::npos ? -1 : std::stod(text.substr(at + name.size() + 2));
+}
+
+TEST_F(Service, StudiesBeyondTheOpenLimitCloseAndReopenOnTheirNextRequest) {
+  auto c = server_->client();
+  const json request = {{"path", phantom_->filename().string() + "/ct.nii.gz"}};
+  auto created = c.Post("/api/v1/studies", request.dump(), "application/json");
+  ASSERT_TRUE(created);
+  ASSERT_EQ(created->status, 202) << created->body;
+  const std::string other = body_json(created)["id"];
+  wait_ready(other);
+  ASSERT_EQ(c.Get(iiif("0,0,256,256/64,/0/default.jpg"))->status, 200);
+  const double closed_before = metric(c.Get("/metrics")->body, "colonflat_studies_closed_total");
+  auto theirs = c.Get("/iiif/3/" + other + "/0,256,256,256/64,/0/default.jpg");
+  ASSERT_TRUE(theirs);
+  EXPECT_EQ(theirs->status, 200) << theirs->body;
+  auto ours = c.Get(iiif("0,512,256,256/64,/0/default.png"));  // not cached: reopens ours
+  ASSERT_TRUE(ours);
+  ASSERT_EQ(ours->status, 200) << ours->body;
+  EXPECT_EQ(decode(ours->body).width, 64);
+  const std::string after = c.Get("/metrics")->body;
+  EXPECT_EQ(metric(after, "colonflat_open_studies"), 1);  // --max-open-studies 1
+  EXPECT_EQ(metric(after, "colonflat_studies_closed_total"), closed_before + 2);
+  EXPECT_EQ(c.Delete("/api/v1/studies/" + other)->status, 204);
+}
+
+TEST(ServiceConfigFile, TokensAndOptionsComeFromTheFileAndTheCommandLineWins) {
+  testing::TempDir dir;
+  const fs::path config = dir.path() / "colonflat.json";
+  std::ofstream(config) << R"({"read-token": ["r-secret"], "write-token": "w-secret",
+                               "port": 1, "access-log": false})";
+  // ServerProcess puts its own --port on the command line: it must win over the file's 1.
+  ServerProcess server({"--data", (dir.path() / "data").string(), "--config", config.string()});
+  auto c = server.client();
+  expect_problem(c.Get("/api/v1/studies"), 401, "bearer token");
+  EXPECT_EQ(c.Get("/api/v1/studies", {{"Authorization", "Bearer r-secret"}})->status, 200);
+  expect_problem(
+      c.Post("/api/v1/studies", {{"Authorization", "Bearer r-secret"}}, "{}", "application/json"),
+      403, "only read");
+}
+
+TEST(ServiceConfigFile, ABadConfigStopsTheStartNamingTheKey) {
+  testing::TempDir dir;
+  const fs::path config = dir.path() / "colonflat.json";
+  for (const auto& [text, needle] :
+       std::vector<std::pair<std::string, std::string>>{{R"({"prot": 8080})", "\"prot\" is not"},
+                                                        {R"({"port": "x"})", "\"port\""},
+                                                        {R"({"port": [1, 2]})", "one value"},
+                                                        {R"([1])", "JSON object"},
+                                                        {R"({"port":)", "not JSON"}}) {
+    std::ofstream(config) << text;
+    const auto run = testing::run_colonflat("serve --data '" + (dir.path() / "data").string() +
+                                            "' --config '" + config.string() + "'");
+    EXPECT_EQ(run.exit_code, 2) << text;
+    EXPECT_NE(run.output.find(needle), std::string::npos) << text << ": " << run.output;
+  }
 }
 
 TEST(ServiceAccess, TokensGuardEveryRouteButHealth) {
