@@ -28,6 +28,7 @@ find_package(Threads REQUIRED)
 
 add_subdirectory(core)
 add_subdirectory(server)
+add_subdirectory(web)
 
 enable_testing()
 add_subdirectory(tests)

@@ -15,6 +15,7 @@ BUILD_PACKAGES=(
   libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev
   libsqlite3-dev sqlite3 libsuitesparse-dev
   libzip-dev zip openssl  # zip, openssl: the tests make archives and certificates
+  chromium  # the viewer tests drive it headless (tests/web)
   libopenblas0-pthread  # CHOLMOD's supernodal kernels: 2.4x faster than reference BLAS
 )
 # Runtime-only list, used by the runtime stage of docker/Dockerfile (--runtime).

@@ -15,3 +15,5 @@ target_link_libraries(colonflat_app PUBLIC colonflat_core CLI11::CLI11 PkgConfig
 add_executable(colonflat main.cpp)
 target_link_libraries(colonflat PRIVATE colonflat_app)
 set_target_properties(colonflat PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+# Where the viewer's built files are (see web/CMakeLists.txt); deployments set COLONFLAT_WEB_DIR.
+target_compile_definitions(colonflat_app PRIVATE COLONFLAT_WEB_DIR="${CMAKE_BINARY_DIR}/web")

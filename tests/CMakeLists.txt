@@ -52,3 +52,14 @@ colonflat_test_binary(test_deploy ${CMAKE_CURRENT_SOURCE_DIR}/deploy unit)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/CMakeLists.txt)
   add_subdirectory(fuzz)
 endif()
+
+# The viewer in a real browser (Debian's Chromium through playwright-core from web/'s lockfile).
+find_program(NODE_EXECUTABLE node)
+if(NODE_EXECUTABLE)
+  add_test(NAME web.viewer COMMAND ${NODE_EXECUTABLE} --test --test-reporter=spec
+           ${CMAKE_CURRENT_SOURCE_DIR}/web/viewer.test.mjs)
+  set_tests_properties(web.viewer PROPERTIES LABELS integration TIMEOUT 900
+    ENVIRONMENT "COLONFLAT_CLI=$<TARGET_FILE:colonflat>;COLONFLAT_TEST_OUTPUT=${CMAKE_BINARY_DIR}/test-output/web")
+else()
+  message(WARNING "node is missing: the browser tests of the viewer will not run")
+endif()

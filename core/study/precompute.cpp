@@ -26,6 +26,8 @@ json ct_input_json(const Volume& ct, VolumeFormat format) {
   return {{"format", to_string(format)},
           {"volume", geometry_json(ct.geometry())},
           {"modality", m.modality},
+          {"study_description", m.study_description},
+          {"series_description", m.series_description},
           {"study_instance_uid", m.study_instance_uid},
           {"series_instance_uid", m.series_instance_uid},
           {"frame_of_reference_uid", m.frame_of_reference_uid}};

@@ -89,6 +89,8 @@ Command add_serve_command(CLI::App& app) {
   cmd->add_option("--tls-cert", config->tls_cert, "PEM certificate: serve HTTPS (with --tls-key)");
   cmd->add_option("--tls-key", config->tls_key, "PEM private key of --tls-cert");
   cmd->add_flag("!--no-access-log", config->access_log, "No per-request log lines on stderr");
+  cmd->add_option("--web", config->web_dir,
+                  "The viewer's files, served at / (default: $COLONFLAT_WEB_DIR or build/web)");
   cmd->add_option("--http-threads", config->http_threads,
                   "HTTP workers, one per keep-alive connection (default 64)");
   cmd->add_option("--tile-cache-mb", *cache_mb, "Rendered tiles kept in memory, MiB (default 256)");

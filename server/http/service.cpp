@@ -17,6 +17,7 @@
 #include "core/io/volume_io.hpp"
 #include "core/render/image_encoding.hpp"
 #include "core/render/renderer.hpp"
+#include "core/study/flat_ruler.hpp"
 #include "core/study/linked_views.hpp"
 #include "core/study/study_scene.hpp"
 #include "server/http/access.hpp"
@@ -56,6 +57,7 @@ json record_json(const StudyRecord& r, const json& metrics) {
             {"stage", r.stage},
             {"progress", r.progress},
             {"error", r.error},
+            {"input_name", r.input_name},
             {"created_ms", r.created_ms},
             {"updated_ms", r.updated_ms},
             {"url", "/api/v1/studies/" + r.id},
@@ -122,7 +124,7 @@ struct Service::Impl {
   AccessPolicy access;
   std::mutex open_mutex, render_mutex;
   std::map<std::string, std::shared_ptr<OpenStudy>> open;  // at most config.max_open_studies
-  uint64_t open_clock = 0;  // guarded by open_mutex
+  uint64_t open_clock = 0;                                 // guarded by open_mutex
   std::atomic<uint64_t> studies_closed{0};
   std::map<std::string, json> ready_metrics;  // study.json's summary, read once per ready study
 
@@ -137,6 +139,7 @@ struct Service::Impl {
     for (const auto& id : store.recover()) jobs.enqueue(id);
     guard();
     routes();
+    mount_viewer();
   }
 
   // Before any route: CORS preflight, then the access policy; after every response: the
@@ -151,7 +154,7 @@ struct Service::Impl {
         res.status = 204;
         return httplib::Server::HandlerResponse::Handled;
       }
-      if (req.path == "/healthz" || req.path == "/readyz")
+      if (req.path == "/healthz" || req.path == "/readyz" || is_viewer_file(req.path))
         return httplib::Server::HandlerResponse::Unhandled;
       const int status =
           access.check(req.method, req.get_header_value("Authorization"), req.remote_addr);
@@ -200,7 +203,7 @@ struct Service::Impl {
       json metrics = json::object();
       try {
         const json study = json::parse(read_file_bytes(store.study_dir(r.id) / "study.json"));
-        for (const char* key : {"colon_length_mm", "rectangle", "distortion", "segments",
+        for (const char* key : {"input", "colon_length_mm", "rectangle", "distortion", "segments",
                                 "genus_before", "genus_after", "timings_s", "warnings"})
           if (study.contains(key)) metrics[key] = study[key];
       } catch (const std::exception&) {
@@ -214,6 +217,30 @@ struct Service::Impl {
   size_t open_count() {
     std::lock_guard lock(open_mutex);
     return open.size();
+  }
+
+  // The viewer's own files hold no study data: public, so that a reader can load it and then
+  // type a token. Everything under /api, /iiif and /metrics stays guarded.
+  static bool is_viewer_file(const std::string& path) {
+    for (const char* guarded : {"/api/", "/iiif/", "/metrics"})
+      if (path.rfind(guarded, 0) == 0) return false;
+    return true;
+  }
+
+  void mount_viewer() {
+    const fs::path dir = config.web_dir;
+    if (dir.empty() || !fs::is_regular_file(dir / "index.html")) {
+      std::cerr << "colonflat serve: no viewer at '" << dir.string()
+                << "' (index.html missing): serving the API only\n";
+      return;
+    }
+    http.set_mount_point("/", dir.string());
+    http.set_file_extension_and_mimetype_mapping("mjs", "text/javascript");
+    http.set_file_extension_and_mimetype_mapping("map", "application/json");
+    // The viewer changes with the server: revalidate rather than run a stale copy.
+    http.set_file_request_handler([](const httplib::Request&, httplib::Response& res) {
+      res.set_header("Cache-Control", "no-cache");
+    });
   }
 
   // The study's viewing state, opened on first use; Error if it is not ready.
@@ -358,6 +385,24 @@ struct Service::Impl {
       j["u"] = p.uv.x();
       j["v"] = p.uv.y();
       send_json(res, j);
+    });
+    http.Get(study + "/ruler", [this](const httplib::Request& req, httplib::Response& res) {
+      const auto s = opened(req.matches[1]);
+      const auto& mesh = segment(*s).scene->mesh;
+      const auto bands = flat_ruler(mesh, int(number_param_or(req, "bands", 1024)));
+      json v = json::array(), arclength = json::array(), scale = json::array();
+      for (const RulerBand& b : bands) {
+        v.push_back(0.5 * (b.v0_mm + b.v1_mm));
+        arclength.push_back(b.arclength_mm);
+        scale.push_back(b.wall_mm_per_flat_mm);
+      }
+      send_json(res, {{"width_mm", mesh.width_mm},
+                      {"height_mm", mesh.height_mm},
+                      {"image_width", s->full_width},
+                      {"image_height", s->full_height},
+                      {"v_mm", v},
+                      {"arclength_mm", arclength},
+                      {"wall_mm_per_flat_mm", scale}});
     });
     http.Get(study + "/view3d", [this](const httplib::Request& req, httplib::Response& res) {
       const auto s = opened(req.matches[1]);
@@ -700,6 +745,11 @@ struct Service::Impl {
     return p;
   }
 };
+
+std::filesystem::path default_web_dir() {
+  if (const char* env = std::getenv("COLONFLAT_WEB_DIR"); env && *env) return env;
+  return COLONFLAT_WEB_DIR;
+}
 
 Service::Service(ServiceConfig config) : impl_(std::make_unique<Impl>(std::move(config))) {
   auto& http = impl_->http;

@@ -10,6 +10,9 @@
 
 namespace colonflat::server {
 
+/// $COLONFLAT_WEB_DIR if set, else the build tree's web/ (the COLONFLAT_WEB_DIR definition).
+std::filesystem::path default_web_dir();
+
 struct ServiceConfig {
   std::filesystem::path data_dir;
   std::string host = "127.0.0.1";
@@ -27,6 +30,8 @@ struct ServiceConfig {
   /// Studies kept open for viewing (each holds its CT, scene and renderer: ~0.1-1 GB); the least
   /// recently used one is closed when another is opened, and reopens on its next request.
   int max_open_studies = 4;
+  /// The viewer's built files, served at `/` (empty or without index.html: API only).
+  std::filesystem::path web_dir = default_web_dir();
   bool access_log = true;  ///< one line per request on stderr: method, path, status, ms
   /// HTTPS when both are given (PEM files); otherwise plain HTTP, e.g. behind a TLS proxy.
   std::filesystem::path tls_cert, tls_key;

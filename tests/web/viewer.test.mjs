@@ -1,0 +1,295 @@
+// The reading-room viewer in a real browser: Debian's Chromium, headless, driven by
+// playwright-core, against a real `colonflat serve` with the small phantom's study made through
+// the API. Screenshots go to $COLONFLAT_TEST_OUTPUT (default build/test-output/web).
+//   node --test tests/web/viewer.test.mjs
+import assert from 'node:assert/strict';
+import { spawn, spawnSync } from 'node:child_process';
+import fs from 'node:fs';
+import { createRequire } from 'node:module';
+import os from 'node:os';
+import path from 'node:path';
+import { after, before, describe, it } from 'node:test';
+import { fileURLToPath } from 'node:url';
+
+const repo = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
+const cli = process.env.COLONFLAT_CLI || path.join(repo, 'build/colonflat');
+const output = process.env.COLONFLAT_TEST_OUTPUT || path.join(repo, 'build/test-output/web');
+const { chromium } = createRequire(path.join(repo, 'web/package.json'))('playwright-core');
+
+const CHROMIUM_FLAGS = ['--headless', '--no-sandbox', '--disable-gpu',
+  '--disable-background-networking', '--disable-component-update', '--disable-sync',
+  '--no-first-run'];
+
+// A `colonflat serve` on a free port; resolves once it prints where it listens.
+function startServer(work, extra = [], data = path.join(work, 'data')) {
+  const server = spawn(cli, ['serve', '--data', data, '--port', '0',
+    '--import-root', work, '--no-access-log', ...extra], { stdio: ['ignore', 'pipe', 'pipe'] });
+  return new Promise((resolve, reject) => {
+    let seen = '';
+    const timer = setTimeout(() => reject(new Error(`no start: ${seen}`)), 30000);
+    const onData = (chunk) => {
+      seen += chunk;
+      const m = seen.match(/listening on http:\/\/[^:]+:(\d+)\//);
+      if (m) {
+        clearTimeout(timer);
+        resolve({ server, base: `http://127.0.0.1:${m[1]}` });
+      }
+    };
+    server.stdout.on('data', onData);
+    server.stderr.on('data', onData);
+    server.on('exit', (code) => reject(new Error(`colonflat serve exited (${code}): ${seen}`)));
+  });
+}
+
+function stopServer(server) {
+  return new Promise((resolve) => {
+    if (server.exitCode !== null) return resolve();
+    server.once('exit', resolve);
+    server.kill('SIGTERM');
+  });
+}
+
+async function api(base, route, init = {}) {
+  const response = await fetch(base + route, init);
+  const body = await response.text();
+  return { status: response.status, body: body ? JSON.parse(body) : null };
+}
+
+async function createStudy(base, relative) {
+  const r = await api(base, '/api/v1/studies', {
+    method: 'POST', headers: { 'Content-Type': 'application/json' },
+    body: JSON.stringify({ path: relative }),
+  });
+  assert.equal(r.status, 202, JSON.stringify(r.body));
+  return r.body.id;
+}
+
+async function waitStatus(base, id, wanted, seconds = 300) {
+  for (let i = 0; i < seconds * 4; ++i) {
+    const r = await api(base, `/api/v1/studies/${id}`);
+    if (wanted.includes(r.body.status)) return r.body;
+    await new Promise((done) => setTimeout(done, 250));
+  }
+  throw new Error(`study ${id} never became ${wanted}`);
+}
+
+// A NIfTI-1 CT of solid soft tissue (+40 HU): a valid volume in which there is no colon.
+function writeTissueOnlyNifti(file) {
+  const n = 40, header = Buffer.alloc(352);
+  header.writeInt32LE(348, 0);
+  [3, n, n, n, 1, 1, 1, 1].forEach((v, i) => header.writeInt16LE(v, 40 + 2 * i));
+  header.writeInt16LE(4, 70);   // datatype int16
+  header.writeInt16LE(16, 72);  // bits per voxel
+  [1, 2, 2, 2].forEach((v, i) => header.writeFloatLE(v, 76 + 4 * i));
+  header.writeFloatLE(352, 108);  // vox_offset
+  header.writeFloatLE(1, 112);    // scl_slope
+  header.writeInt16LE(1, 254);    // sform_code: scanner
+  [[-2, 0, 0, 0], [0, -2, 0, 0], [0, 0, 2, 0]].forEach((row, r) =>
+    row.forEach((v, c) => header.writeFloatLE(v, 280 + 16 * r + 4 * c)));
+  header.write('n+1\0', 344, 'latin1');
+  const voxels = Buffer.alloc(n * n * n * 2);
+  for (let i = 0; i < n * n * n; ++i) voxels.writeInt16LE(40, 2 * i);
+  fs.writeFileSync(file, Buffer.concat([header, voxels]));
+}
+
+// Fraction of the flat view's canvas that is not black: tiles were drawn.
+async function drawnFraction(page) {
+  return page.evaluate(() => {
+    const canvas = document.querySelector('#flat-view .openseadragon-canvas canvas');
+    const g = canvas.getContext('2d');
+    const { data } = g.getImageData(0, 0, canvas.width, canvas.height);
+    let lit = 0;
+    for (let i = 0; i < data.length; i += 16) if (data[i] + data[i + 1] + data[i + 2] > 60) ++lit;
+    return lit / (data.length / 16);
+  });
+}
+
+async function imageLoaded(page, selector) {
+  await page.waitForFunction((s) => {
+    const image = document.querySelector(s);
+    return image && image.src.startsWith('blob:') && image.complete && image.naturalWidth > 0;
+  }, selector, { timeout: 60000 });
+}
+
+describe('the reading-room viewer', { timeout: 900000 }, () => {
+  let work, server, base, browser, page, studyId;
+  const consoleErrors = [];
+  const tileRequests = [];
+
+  const shot = (name) => page.screenshot({ path: path.join(output, `${name}.png`) });
+
+  before(async () => {
+    fs.mkdirSync(output, { recursive: true });
+    work = fs.mkdtempSync(path.join(os.tmpdir(), 'colonflat-web-'));
+    const phantom = spawnSync(cli, ['phantom', '--out', path.join(work, 'phantom'), '--size', 'small'],
+                              { stdio: 'ignore' });
+    assert.equal(phantom.status, 0, 'colonflat phantom failed');
+    ({ server, base } = await startServer(work));
+    studyId = await createStudy(base, 'phantom/ct.nii.gz');
+    await waitStatus(base, studyId, ['ready']);
+    // playwright-core gives the browser a fresh temporary profile of its own.
+    browser = await chromium.launch({ executablePath: '/usr/bin/chromium', headless: true,
+                                      args: CHROMIUM_FLAGS });
+    page = await browser.newPage({ viewport: { width: 1280, height: 720 } });
+    page.on('console', (m) => { if (m.type() === 'error') consoleErrors.push(m.text()); });
+    page.on('pageerror', (e) => consoleErrors.push(String(e)));
+    page.on('response', (r) => { if (r.url().includes('/iiif/3/')) tileRequests.push([r.url(), r.status()]); });
+  });
+
+  after(async () => {
+    if (browser) await browser.close();
+    if (server) await stopServer(server);
+    if (work) fs.rmSync(work, { recursive: true, force: true });
+  });
+
+  it('lists the ready study with a link to it', async () => {
+    await page.goto(base + '/');
+    const link = page.locator(`#studies tr[data-id="${studyId}"] a`);
+    await link.waitFor();
+    assert.match(await page.locator(`#studies tr[data-id="${studyId}"]`).innerText(), /ready/);
+    await shot('01-study-list');
+  });
+
+  it('draws the flattened colon from IIIF tiles, with the ruler and the scale bar', async () => {
+    await page.locator(`#studies tr[data-id="${studyId}"] a`).click();
+    await page.waitForFunction(() => document.querySelector('#flat-view .openseadragon-canvas canvas'));
+    await page.waitForFunction(() => /of wall here/.test(document.querySelector('#scale span').textContent));
+    await page.waitForTimeout(2500);  // tiles arrive
+    const tiles = tileRequests.filter(([url]) => /\/default\.jpg$/.test(url));
+    assert.ok(tiles.length > 0, 'no tile was requested');
+    assert.ok(tiles.every(([, status]) => status === 200), JSON.stringify(tiles.slice(0, 5)));
+    assert.ok(await drawnFraction(page) > 0.05, 'the flat view stayed black');
+    await shot('02-flattened-colon-1280');
+  });
+
+  it('opens the 3D, MPR and overview images of a clicked point', async () => {
+    const box = await page.locator('#flat-view').boundingBox();
+    await page.mouse.click(box.x + box.width / 2, box.y + box.height / 2);
+    for (const id of ['#view3d', '#mpr-axial', '#mpr-coronal', '#mpr-sagittal', '#overview'])
+      await imageLoaded(page, id);
+    assert.match(await page.locator('#where').innerText(), /cm from the rectum/);
+    await shot('03-linked-views');
+  });
+
+  it('moves the marker on the flat image when the 3D view moves forward', async () => {
+    const marker = page.locator('.marker');
+    const before = await marker.boundingBox();
+    const where = await page.locator('#where').innerText();
+    await page.locator('[data-move="forward"]').click();
+    await page.waitForFunction((w) => document.querySelector('#where').textContent !== w, where);
+    const after = await marker.boundingBox();
+    assert.ok(after.x > before.x + 1, `marker did not move right: ${before.x} -> ${after.x}`);
+  });
+
+  it('saves a marked finding and a measured one, and keeps them after a reload', async () => {
+    const box = await page.locator('#flat-view').boundingBox();
+    await page.locator('#label').fill('sessile polyp');
+    await page.locator('[data-tool="mark"]').click();
+    await page.mouse.click(box.x + box.width * 0.4, box.y + box.height / 2);
+    await page.locator('#findings li', { hasText: 'sessile polyp' }).waitFor();
+    await page.locator('#label').fill('measured');
+    await page.locator('[data-tool="measure"]').click();
+    await page.mouse.click(box.x + box.width * 0.6, box.y + box.height / 2);
+    await page.mouse.click(box.x + box.width * 0.6 + 12, box.y + box.height / 2 + 4);
+    const measured = page.locator('#findings li', { hasText: 'measured' });
+    await measured.waitFor();
+    assert.match(await measured.innerText(), /\d+\.\d mm/);
+    const stored = await api(base, `/api/v1/studies/${studyId}/annotations`);
+    assert.equal(stored.body.annotations.length, 2);
+    await page.reload();
+    await page.locator('#findings li', { hasText: 'sessile polyp' }).waitFor();
+    await page.locator('#findings li', { hasText: 'measured' }).waitFor();
+    await shot('04-findings-after-reload');
+  });
+
+  it('steps through findings and zooms with the keyboard', async () => {
+    await page.locator('#flat-view').click({ position: { x: 5, y: 5 } }).catch(() => {});
+    await page.keyboard.press('n');
+    await page.locator('#findings li.current').waitFor();
+    const first = await page.locator('#findings li.current').innerText();
+    await page.keyboard.press('n');
+    await page.waitForFunction((f) => document.querySelector('#findings li.current').textContent !== f,
+                               first);
+    const scale = () => page.locator('#scale').getAttribute('data-wall-mm-per-px');
+    const before = Number(await scale());
+    await page.keyboard.press('+');
+    await page.waitForTimeout(1500);
+    assert.ok(Number(await scale()) < before, 'zooming in did not refine the scale');
+  });
+
+  it('switches the render mode in the tile requests', async () => {
+    await page.locator('#mode').selectOption('curvature');
+    await page.waitForFunction(() => true);
+    await page.waitForTimeout(2500);
+    assert.ok(tileRequests.some(([url, status]) => /\/curvature\.jpg$/.test(url) && status === 200));
+    assert.ok(await drawnFraction(page) > 0.05);
+    await shot('05-curvature-mode');
+  });
+
+  it('prints a report of the findings', async () => {
+    const report = await browser.newPage({ viewport: { width: 1280, height: 720 } });
+    report.on('pageerror', (e) => consoleErrors.push(String(e)));
+    await report.goto(`${base}/report.html#${studyId}`);
+    await report.locator('#report tbody tr').nth(1).waitFor();
+    assert.match(await report.locator('#report tbody').innerText(), /sessile polyp/);
+    await report.screenshot({ path: path.join(output, '06-report.png'), fullPage: true });
+    await report.close();
+  });
+
+  it('lays out at 1920×1080', async () => {
+    await page.setViewportSize({ width: 1920, height: 1080 });
+    await page.waitForTimeout(1500);
+    const flat = await page.locator('#flat-view').boundingBox();
+    const side = await page.locator('.side').boundingBox();
+    assert.ok(flat.width > 1000 && flat.x + flat.width <= side.x + 1, JSON.stringify({ flat, side }));
+    await shot('07-flattened-colon-1920');
+    await page.setViewportSize({ width: 1280, height: 720 });
+  });
+
+  it('shows the progress bar moving while a study is computed', async () => {
+    await page.goto(base + '/#/');
+    const id = await createStudy(base, 'phantom/ct.nii.gz');
+    const bar = page.locator(`#studies tr[data-id="${id}"] progress`);
+    await bar.waitFor({ timeout: 30000 });
+    const seen = new Set();
+    for (let i = 0; i < 600 && seen.size < 3; ++i) {
+      const value = await bar.evaluate((b) => b.value).catch(() => null);
+      if (value === null) break;  // done: the row was redrawn as ready
+      seen.add(value);
+      await page.waitForTimeout(100);
+    }
+    assert.ok(seen.size >= 2, `the bar never moved: ${[...seen]}`);
+    await page.locator(`#studies tr[data-id="${id}"] a`).waitFor({ timeout: 300000 });
+    await shot('08-progress-done');
+  });
+
+  it('uploads a study by file and shows plainly why it failed', async () => {
+    const file = path.join(work, 'no-colon.nii');
+    writeTissueOnlyNifti(file);
+    await page.goto(base + '/#/');
+    await page.locator('#file').setInputFiles(file);
+    const failed = page.locator('#studies tr.failed .error');
+    await failed.first().waitFor({ timeout: 120000 });
+    const text = await failed.first().innerText();
+    assert.ok(text.length > 10 && !/^failed$/.test(text), `no reason shown: "${text}"`);
+    await shot('09-failed-study');
+  });
+
+  it('asks for a token on a server that requires one, and works with it', async () => {
+    const guarded = await startServer(work, ['--read-token', 'reader-secret'],
+                                      path.join(work, 'guarded-data'));
+    const other = await browser.newPage({ viewport: { width: 1280, height: 720 } });
+    await other.goto(guarded.base + '/');
+    await other.locator('#message').waitFor();
+    assert.match(await other.locator('#message').innerText(), /token/i);
+    await other.locator('#token').fill('reader-secret');
+    await other.locator('#token').dispatchEvent('change');
+    await other.waitForFunction(() => document.getElementById('message').hidden);
+    await other.close();
+    await stopServer(guarded.server);
+  });
+
+  it('logged no console errors', () => {
+    assert.deepEqual(consoleErrors.filter((e) => !/status of 401/.test(e)), []);
+  });
+});

@@ -1,0 +1,124 @@
+// The viewer's pages (#/ the study list, #/study/{id} one study), the click tools and the
+// keyboard. Everything it shows comes from the server's public API.
+import { getJson, setToken, studyPath, token } from './api.js';
+import { Findings } from './findings.js';
+import { FlatView } from './flat-view.js';
+import { LinkedViews } from './linked-views.js';
+import { setUpUploads, showStudies, stopFollowing } from './studies.js';
+
+const message = document.getElementById('message');
+let tool = 'inspect';
+
+function showError(error) {
+  message.textContent = error.status ? `${error.message} (HTTP ${error.status})` : error.message;
+  message.hidden = false;
+  console.warn('colonflat:', error.message);  // a warning, not an error: the reader saw it
+}
+
+function clearError() {
+  message.hidden = true;
+}
+
+const flat = new FlatView(document.getElementById('flat-view'), document.getElementById('ruler'),
+                          document.getElementById('scale'));
+const views = new LinkedViews(flat, (u, v) => flat.mark('cursor', u, v, 'marker'), showError);
+const findings = new Findings(flat, (item) => inspect(item), showError);
+
+function inspect({ u, v }) {
+  flat.mark('cursor', u, v, 'marker');
+  views.show(u, v);
+}
+
+function setTool(name) {
+  tool = name;
+  document.querySelectorAll('[data-tool]').forEach((b) => b.classList.toggle('on', b.dataset.tool === name));
+}
+
+flat.onClick = async (uv, event) => {
+  clearError();
+  if (tool === 'mark') {
+    await findings.mark(uv);
+    inspect(uv);
+  } else if (tool === 'measure') {
+    if (await findings.measure(uv)) setTool('inspect');
+  } else {
+    inspect(uv);
+  }
+};
+
+async function openStudy(id) {
+  stopFollowing();
+  document.getElementById('list-page').hidden = true;
+  document.getElementById('study-page').hidden = false;
+  try {
+    const study = await getJson(studyPath(id));
+    const input = study.input || {};
+    document.getElementById('study-title').textContent =
+      [input.series_description || input.study_description || study.input_name,
+       study.colon_length_mm ? `colon ${(study.colon_length_mm / 10).toFixed(0)} cm` : '']
+        .filter(Boolean).join(' · ');
+    await flat.open(id, document.getElementById('mode').value);
+    await findings.load(id);
+  } catch (e) {
+    showError(e);
+  }
+}
+
+function openList() {
+  document.getElementById('study-page').hidden = true;
+  document.getElementById('list-page').hidden = false;
+  document.getElementById('study-title').textContent = '';
+  showStudies(showError);
+}
+
+function route() {
+  clearError();
+  const match = location.hash.match(/^#\/study\/([0-9a-f]{16})$/);
+  if (match) openStudy(match[1]);
+  else openList();
+}
+
+function onKey(event) {
+  if (event.target.matches('input, select, textarea') || document.getElementById('study-page').hidden)
+    return;
+  const keys = {
+    ArrowRight: () => (event.shiftKey ? views.move('right') : flat.panBy(0.2)),
+    ArrowLeft: () => (event.shiftKey ? views.move('left') : flat.panBy(-0.2)),
+    ArrowUp: () => flat.panBy(0, -0.2),
+    ArrowDown: () => flat.panBy(0, 0.2),
+    PageDown: () => flat.panBy(0.9),
+    PageUp: () => flat.panBy(-0.9),
+    '+': () => flat.zoomBy(1.5),
+    '=': () => flat.zoomBy(1.5),
+    '-': () => flat.zoomBy(1 / 1.5),
+    0: () => flat.home(),
+    n: () => findings.step(1),
+    p: () => findings.step(-1),
+    f: () => views.move('forward'),
+    b: () => views.move('back'),
+    i: () => setTool('inspect'),
+    m: () => setTool('mark'),
+    s: () => setTool('measure'),
+    Escape: () => setTool('inspect'),
+  };
+  const action = keys[event.key];
+  if (!action) return;
+  event.preventDefault();
+  action();
+}
+
+const tokenInput = document.getElementById('token');
+tokenInput.value = token();
+tokenInput.addEventListener('change', () => {
+  setToken(tokenInput.value.trim());
+  route();
+});
+document.querySelectorAll('[data-tool]').forEach((b) => b.addEventListener('click', () => setTool(b.dataset.tool)));
+document.getElementById('mode').addEventListener('change', (e) => flat.setMode(e.target.value));
+document.getElementById('zoom-in').addEventListener('click', () => flat.zoomBy(1.5));
+document.getElementById('zoom-out').addEventListener('click', () => flat.zoomBy(1 / 1.5));
+document.getElementById('home').addEventListener('click', () => flat.home());
+document.addEventListener('keydown', onKey);
+window.addEventListener('hashchange', route);
+setUpUploads(showError);
+route();
