@@ -2,7 +2,8 @@
 # The main job on the built-in phantom study: installs dependencies, builds, generates the
 # phantom CT colonography study, loads it back (NIfTI and DICOM) and runs the per-study
 # precompute on it (segmentation, centerline, surface, handle removal, conformal map), printing
-# summaries, and renders the flattened colon.
+# summaries, and renders the flattened colon. Then serves it: the same study computed through the
+# API by `colonflat serve`, with the viewer at the printed URL, until Ctrl-C.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 ./scripts/install-deps.sh
@@ -15,3 +16,11 @@ study=${COLONFLAT_DEMO_DIR:-build/demo/phantom}
 ./build/colonflat render "$study-study" --out "$study-study/flat.png" --width 256
 echo "demo phantom: $study (truth in $study/truth.json); precomputed study: $study-study;"
 echo "flattened colon: $study-study/flat.png"
+[[ "${COLONFLAT_DEMO_SERVE:-1}" == 1 ]] || exit 0
+port=${COLONFLAT_DEMO_PORT:-8080}
+./build/colonflat serve --data "$(dirname "$study")/data" --port "$port" \
+  --import-root "$(dirname "$study")" --no-access-log &
+server=$!
+trap 'kill "$server" 2>/dev/null; wait "$server" 2>/dev/null' EXIT
+node scripts/demo_study.mjs "http://127.0.0.1:$port" "$(basename "$study")/ct.nii.gz"
+wait "$server"
