@@ -15,6 +15,7 @@
 #include "core/common/atomic_file.hpp"
 #include "core/common/errors.hpp"
 #include "core/io/volume_io.hpp"
+#include "core/render/flat_tiles.hpp"
 #include "core/render/image_encoding.hpp"
 #include "core/render/renderer.hpp"
 #include "core/study/linked_views.hpp"
@@ -37,16 +38,12 @@ using nlohmann::json;
 
 namespace {
 
-constexpr int kIiifFullHeight = 16384;  // ≥ 4× the paper's 4000 pixels along the colon
-const std::vector<std::string> kRenderQualities = {"endoluminal", "translucent", "curvature",
-                                                   "distortion"};
-
 // A study opened for viewing: its scenes and one renderer (its context and upload are kept).
 struct OpenStudy {
   std::shared_ptr<const StudyView> view;
   std::unique_ptr<render::Renderer> renderer;
-  int64_t full_width = 0, full_height = kIiifFullHeight;
-  uint64_t last_used = 0;  ///< Impl::open_clock at the latest request; guarded by open_mutex
+  render::FlatImageSize full;  ///< the IIIF image: render::flat_image_size of the rectangle
+  uint64_t last_used = 0;      ///< Impl::open_clock at the latest request; guarded by open_mutex
 };
 
 // The record as the API shows it; `metrics` (from study.json) only when the study is ready.
@@ -122,7 +119,7 @@ struct Service::Impl {
   AccessPolicy access;
   std::mutex open_mutex, render_mutex;
   std::map<std::string, std::shared_ptr<OpenStudy>> open;  // at most config.max_open_studies
-  uint64_t open_clock = 0;  // guarded by open_mutex
+  uint64_t open_clock = 0;                                 // guarded by open_mutex
   std::atomic<uint64_t> studies_closed{0};
   std::map<std::string, json> ready_metrics;  // study.json's summary, read once per ready study
 
@@ -246,8 +243,7 @@ struct Service::Impl {
     s->renderer = std::make_unique<render::Renderer>(options);
     const auto& mesh = s->view->segments.front().scene->mesh;
     s->renderer->set_scene(s->view->segments.front().scene);
-    s->full_width =
-        std::max<int64_t>(1, std::llround(kIiifFullHeight * mesh.width_mm / mesh.height_mm));
+    s->full = render::flat_image_size(mesh.width_mm, mesh.height_mm);
     if (open.size() >= size_t(std::max(1, config.max_open_studies))) {
       auto oldest = std::min_element(open.begin(), open.end(), [](const auto& a, const auto& b) {
         return a.second->last_used < b.second->last_used;
@@ -401,9 +397,10 @@ struct Service::Impl {
       const auto s = opened(req.matches[1]);
       const std::string base =
           "http://" + req.get_header_value("Host") + "/iiif/3/" + std::string(req.matches[1]);
-      res.set_content(
-          info_json(base, s->full_width, s->full_height, IiifLimits{}, kRenderQualities).dump(),
-          info_content_type());
+      res.set_content(info_json(base, s->full.width, s->full.height, IiifLimits{},
+                                render::flat_tile_qualities())
+                          .dump(),
+                      info_content_type());
     });
     http.Get(iiif + R"(/([^/]+)/([^/]+)/([^/]+)/([^/]+))",
              [this](const httplib::Request& req, httplib::Response& res) { iiif_image(req, res); });
@@ -497,8 +494,8 @@ struct Service::Impl {
     const auto s = opened(id);
     serve_tile(req, res, id, *s,
                parse_image_request(req.matches[2].str(), req.matches[3].str(), req.matches[4].str(),
-                                   req.matches[5].str(), s->full_width, s->full_height,
-                                   IiifLimits{}, kRenderQualities));
+                                   req.matches[5].str(), s->full.width, s->full.height,
+                                   IiifLimits{}, render::flat_tile_qualities()));
   }
 
   // The XYZ pyramid: 256-pixel tiles, level z_max at full resolution, each level below half the
@@ -513,26 +510,23 @@ struct Service::Impl {
     };
     const int64_t z = number(req.matches[2]), x = number(req.matches[3]),
                   y = number(req.matches[4]);
-    int z_max = 0;
-    while ((int64_t(256) << z_max) < std::max(s->full_width, s->full_height)) ++z_max;
+    const int z_max = render::flat_tile_levels(s->full);
     if (z > z_max)
       throw NotFound("level " + std::to_string(z) + " is beyond the finest, " +
                      std::to_string(z_max));
-    const int64_t side = int64_t(256) << (z_max - z);
-    if (x * side >= s->full_width || y * side >= s->full_height)
+    const auto tile = render::flat_tile(s->full, int(z_max - z), x, y);
+    if (!tile)
       throw NotFound("tile " + std::to_string(x) + "/" + std::to_string(y) + " is outside level " +
                      std::to_string(z));
-    const int64_t w = std::min(side, s->full_width - x * side),
-                  h = std::min(side, s->full_height - y * side);
-    const int64_t out_w = std::max<int64_t>(1, (w * 256 + side - 1) / side),
-                  out_h = std::max<int64_t>(1, (h * 256 + side - 1) / side);
-    const std::string region = std::to_string(x * side) + "," + std::to_string(y * side) + "," +
-                               std::to_string(w) + "," + std::to_string(h);
+    const render::FlatPixelRegion& r = tile->region;
+    const std::string region = std::to_string(r.x) + "," + std::to_string(r.y) + "," +
+                               std::to_string(r.w) + "," + std::to_string(r.h);
     const std::string quality = req.has_param("mode") ? req.get_param_value("mode") : "default";
     serve_tile(req, res, id, *s,
-               parse_image_request(region, std::to_string(out_w) + "," + std::to_string(out_h), "0",
-                                   quality + "." + std::string(req.matches[5]), s->full_width,
-                                   s->full_height, IiifLimits{}, kRenderQualities));
+               parse_image_request(region,
+                                   std::to_string(tile->width) + "," + std::to_string(tile->height),
+                                   "0", quality + "." + std::string(req.matches[5]), s->full.width,
+                                   s->full.height, IiifLimits{}, render::flat_tile_qualities()));
   }
 
   void serve_tile(const httplib::Request& req, httplib::Response& res, const std::string& id,
@@ -541,7 +535,7 @@ struct Service::Impl {
     // One tag for every spelling of the same tile (IIIF's canonical form); a ready study's tiles
     // never change.
     const std::string canonical =
-        canonical_request_path(r, s->full_width, s->full_height, IiifLimits{});
+        canonical_request_path(r, s->full.width, s->full.height, IiifLimits{});
     const std::string etag =
         "\"" + id + "-" + std::to_string(std::hash<std::string>{}(canonical)) + "\"";
     res.set_header("Cache-Control", "public, max-age=31536000, immutable");
@@ -551,19 +545,9 @@ struct Service::Impl {
       return;
     }
     const auto& mesh = segment(*s).scene->mesh;
-    render::FlatRequest f;
-    const double mm_u = mesh.width_mm / double(s->full_width),
-                 mm_v = mesh.height_mm / double(s->full_height);
-    f.u0 = double(r.region.x) * mm_u;
-    f.u1 = std::min(mesh.width_mm, double(r.region.x + r.region.w) * mm_u);
-    f.v0 = double(r.region.y) * mm_v;
-    f.v1 = std::min(mesh.height_mm, double(r.region.y + r.region.h) * mm_v);
-    f.width = r.width;
-    f.height = r.height;
-    f.mode = (r.quality == "default" || r.quality == "color")
-                 ? render::RenderMode::kEndoluminal
-                 : render::parse_render_mode(r.quality);
-    if (f.mode == render::RenderMode::kDistortion) f.shading.overlay = "log_area";
+    const render::FlatRequest f = render::flat_tile_request(
+        mesh.width_mm, mesh.height_mm, s->full, {r.region.x, r.region.y, r.region.w, r.region.h},
+        r.width, r.height, r.quality);
     const auto bytes = tiles.get(id + "/" + canonical, [&] {
       const auto start = std::chrono::steady_clock::now();
       render::RgbaImage image;

@@ -1,0 +1,99 @@
+// The flattened image's tile grid and tile requests (core/render/flat_tiles.hpp): every level is
+// tiled exactly once, at the sizes Deep Zoom and IIIF clients compute on their own, and a tile's
+// request covers exactly its part of the rectangle.
+#include <gtest/gtest.h>
+
+#include "core/common/errors.hpp"
+#include "core/render/flat_tiles.hpp"
+
+namespace colonflat::render {
+namespace {
+
+int64_t ceil_div(int64_t a, int64_t b) { return (a + b - 1) / b; }
+
+TEST(FlatTiles, FullSizeIs16384AlongTheColonKeepingTheAspectRatio) {
+  EXPECT_EQ(flat_image_size(100, 1200), (FlatImageSize{1365, 16384}));
+  EXPECT_EQ(flat_image_size(1e-6, 1000).width, 1);  // never zero columns
+  EXPECT_THROW((void)flat_image_size(0, 1000), InvalidInputError);
+  EXPECT_THROW((void)flat_image_size(100, -1), InvalidInputError);
+  EXPECT_THROW((void)flat_image_size(std::nan(""), 1000), InvalidInputError);
+}
+
+TEST(FlatTiles, LevelsEndWhereTheImageFitsOneTile) {
+  EXPECT_EQ(flat_tile_levels({1365, 16384}), 6);  // 16384 / 2^6 = 256
+  EXPECT_EQ(flat_tile_levels({200, 100}), 0);
+  EXPECT_EQ(flat_tile_levels({257, 10}), 1);
+}
+
+// Each level's tiles cover the level image ceil(full / s) exactly, without overlap, and each
+// tile's region is s times its output pixels (cut at the image's edge).
+TEST(FlatTiles, EveryLevelIsTiledExactlyOnceAtTheLevelsSize) {
+  const FlatImageSize full{1365, 16384};
+  for (int s = 0; s <= flat_tile_levels(full); ++s) {
+    const int64_t scale = int64_t(1) << s;
+    const FlatImageSize grid = flat_tile_grid(full, s);
+    const int64_t level_w = ceil_div(full.width, scale), level_h = ceil_div(full.height, scale);
+    EXPECT_EQ(grid.width, ceil_div(level_w, 256)) << s;
+    EXPECT_EQ(grid.height, ceil_div(level_h, 256)) << s;
+    int64_t columns_px = 0, rows_px = 0, area = 0;
+    for (int64_t row = 0; row < grid.height; ++row)
+      for (int64_t col = 0; col < grid.width; ++col) {
+        const auto t = flat_tile(full, s, col, row);
+        ASSERT_TRUE(t) << s << " " << col << " " << row;
+        EXPECT_EQ(t->region.x, col * 256 * scale);
+        EXPECT_EQ(t->region.y, row * 256 * scale);
+        EXPECT_EQ(t->width, std::min<int64_t>(256, level_w - col * 256)) << s;  // Deep Zoom's
+        EXPECT_EQ(t->height, std::min<int64_t>(256, level_h - row * 256)) << s;
+        area += t->region.w * t->region.h;
+        if (row == 0) columns_px += t->width;
+        if (col == 0) rows_px += t->height;
+      }
+    EXPECT_EQ(area, full.width * full.height) << s;
+    EXPECT_EQ(columns_px, level_w) << s;
+    EXPECT_EQ(rows_px, level_h) << s;
+    EXPECT_FALSE(flat_tile(full, s, grid.width, 0));
+    EXPECT_FALSE(flat_tile(full, s, 0, grid.height));
+    EXPECT_FALSE(flat_tile(full, s, -1, 0));
+  }
+}
+
+TEST(FlatTiles, ARequestCoversItsPartOfTheRectangle) {
+  const FlatImageSize full{1000, 16384};
+  const double w_mm = 100, h_mm = 1638.4;  // 0.1 mm per pixel both ways
+  const FlatRequest r =
+      flat_tile_request(w_mm, h_mm, full, {512, 1024, 256, 512}, 128, 256, "default");
+  EXPECT_DOUBLE_EQ(r.u0, 51.2);
+  EXPECT_DOUBLE_EQ(r.u1, 76.8);
+  EXPECT_DOUBLE_EQ(r.v0, 102.4);
+  EXPECT_DOUBLE_EQ(r.v1, 153.6);
+  EXPECT_EQ(r.width, 128);
+  EXPECT_EQ(r.height, 256);
+  EXPECT_EQ(r.mode, RenderMode::kEndoluminal);
+  EXPECT_TRUE(r.shading.overlay.empty());
+  // The far edge of an edge tile is the rectangle's, never beyond it.
+  const FlatRequest edge =
+      flat_tile_request(w_mm, h_mm, full, {768, 0, 232, 256}, 232, 256, "translucent");
+  EXPECT_DOUBLE_EQ(edge.u1, w_mm);
+  EXPECT_EQ(edge.mode, RenderMode::kTranslucent);
+  EXPECT_EQ(flat_tile_request(w_mm, h_mm, full, {0, 0, 1, 1}, 1, 1, "color").mode,
+            RenderMode::kEndoluminal);
+  const FlatRequest d = flat_tile_request(w_mm, h_mm, full, {0, 0, 1, 1}, 1, 1, "distortion");
+  EXPECT_EQ(d.shading.overlay, "log_area");
+  for (const auto& q : flat_tile_qualities())
+    EXPECT_EQ(to_string(flat_tile_request(w_mm, h_mm, full, {0, 0, 8, 8}, 8, 8, q).mode), q);
+}
+
+TEST(FlatTiles, BadTileRequestsAreInvalidInput) {
+  const FlatImageSize full{1000, 16384};
+  EXPECT_THROW((void)flat_tile_request(100, 1000, full, {0, 0, 8, 8}, 8, 8, "sepia"),
+               InvalidInputError);
+  EXPECT_THROW((void)flat_tile_request(100, 1000, full, {1000, 0, 8, 8}, 8, 8, "default"),
+               InvalidInputError);
+  EXPECT_THROW((void)flat_tile_request(100, 1000, full, {0, 0, 0, 8}, 8, 8, "default"),
+               InvalidInputError);
+  EXPECT_THROW((void)flat_tile_request(100, 1000, full, {0, 0, 8, 8}, 0, 8, "default"),
+               InvalidInputError);
+}
+
+}  // namespace
+}  // namespace colonflat::render
