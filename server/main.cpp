@@ -13,7 +13,7 @@ int main(int argc, char** argv) {
       colonflat::cli::add_phantom_command(app), colonflat::cli::add_info_command(app),
       colonflat::cli::add_flatten_command(app), colonflat::cli::add_flatten_mesh_command(app),
       colonflat::cli::add_render_command(app),  colonflat::cli::add_views_command(app),
-                                                   colonflat::cli::add_serve_command(app)};
+      colonflat::cli::add_serve_command(app),   colonflat::cli::add_prerender_command(app)};
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

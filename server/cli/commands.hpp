@@ -20,6 +20,7 @@ Command add_flatten_mesh_command(CLI::App& app);
 Command add_render_command(CLI::App& app);
 Command add_views_command(CLI::App& app);
 Command add_serve_command(CLI::App& app);
+Command add_prerender_command(CLI::App& app);
 
 /// "auto", "gpu" or "cpu"; InvalidInputError otherwise.
 render::Backend parse_backend(const std::string& name);
