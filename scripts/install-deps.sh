@@ -22,6 +22,7 @@ RUNTIME_PACKAGES=(
   ca-certificates libgl1-mesa-dri libegl1 libgl1 libglx-mesa0
   libopenmesh1 libopenimageio2.4 libdcmtk17 libcpp-httplib0.11
   libsqlite3-0 libcholmod3 libopenblas0-pthread libzip4 zlib1g libssl3 libgomp1
+  curl  # the Docker HEALTHCHECK on /healthz
 )
 WEB_TOOLS=(nodejs npm)
 # Peers that benchmarks compare against (bench/*.py, bench/*.sh): installed with --bench only.
