@@ -91,15 +91,14 @@ std::string dzi_xml(const PyramidOptions& o, const PyramidPlan& plan) {
          std::to_string(plan.full.height) + "\"/>\n</Image>\n";
 }
 
-// What the tiles depend on: a resumed run must match it, or its tiles would mix with others.
-json manifest(const PyramidOptions& o, const PyramidPlan& plan) {
-  return {{"format", "colonflat-pyramid/1"},
-          {"pyramid", format_name(o.format)},
-          {"mode", o.mode},
-          {"tile_format", o.tile_format},
-          {"name", o.format == PyramidFormat::kDzi ? o.name : ""},
-          {"width", plan.full.width},
-          {"height", plan.full.height}};
+// What the tiles depend on: a resumed run must match it, or its tiles would mix with others'
+// (the rectangle in mm tells one study's map from another's).
+json manifest(const PyramidOptions& o, const PyramidPlan& plan, const render::FlatMesh& mesh) {
+  return {
+      {"format", "colonflat-pyramid/1"},  {"rectangle_mm", {mesh.width_mm, mesh.height_mm}},
+      {"pyramid", format_name(o.format)}, {"mode", o.mode},
+      {"tile_format", o.tile_format},     {"name", o.format == PyramidFormat::kDzi ? o.name : ""},
+      {"width", plan.full.width},         {"height", plan.full.height}};
 }
 
 // Refuses an out that holds something else; a crash's leftover temporaries are removed.
@@ -296,7 +295,7 @@ PyramidResult prerender_pyramid(const fs::path& study_dir, const fs::path& out,
   PyramidResult result;
   result.plan =
       plan_pyramid(render::flat_image_size(scene->mesh.width_mm, scene->mesh.height_mm), options);
-  const json wanted = manifest(options, result.plan);
+  const json wanted = manifest(options, result.plan, scene->mesh);
   prepare_out(out, wanted);
   render::RendererOptions renderer_options;
   renderer_options.backend = options.backend;

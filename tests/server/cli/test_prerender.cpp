@@ -2,8 +2,9 @@
 // Zoom client computes, resuming, bad input, and every tile byte for byte against what the real
 // service returns for the same IIIF request. Partial pyramids (--max-level) keep it fast.
 #include <gtest/gtest.h>
-#include <sys/stat.h>
+#include <sys/wait.h>
 
+#include <cstdlib>
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -176,6 +177,31 @@ TEST(Prerender, ResumingRewritesExactlyTheMissingTiles) {
   // Other options on the same directory would mix two pyramids: refused.
   expect_failure(prerender(study, out, "--format dzi --max-level 10 --mode curvature"),
                  "other options");
+}
+
+// Killed mid-run (SIGKILL, no chance to clean up): what is there is whole tiles and no
+// descriptor; the next run completes the pyramid and leaves no temporary file.
+TEST(Prerender, ACrashLeavesOnlyCompleteTilesAndNoDescriptor) {
+  TempDir dir;
+  const fs::path out = dir / "iiif", study = testing::small_study_dir();
+  const std::string command = "timeout -s KILL 4 '" + std::string(COLONFLAT_CLI) + "' prerender '" +
+                              study.string() + "' --out '" + out.string() +
+                              "' --format iiif --max-level 5 --backend cpu > /dev/null 2>&1";
+  const int status = std::system(command.c_str());
+  if (WIFEXITED(status) && WEXITSTATUS(status) == 0)
+    GTEST_SKIP() << "the run finished within the 4 s before the kill";
+  if (!fs::exists(out)) GTEST_SKIP() << "killed while still opening the study";
+  EXPECT_FALSE(fs::exists(out / "info.json"));
+  for (const auto& [path, time] : tile_files(out)) {
+    if (path.find(".tmp-") != std::string::npos) continue;  // the interrupted write's
+    EXPECT_NO_THROW((void)decode_file(out / path)) << path;
+  }
+  const auto r = prerender(study, out, "--format iiif --max-level 5");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto expected = expected_iiif_tiles(read_json(out / "info.json"));
+  const auto files = tile_files(out);
+  EXPECT_EQ(files.size(), expected.size());  // every tile, and no temporary left
+  for (const auto& [path, size] : expected) EXPECT_TRUE(files.count(path)) << path;
 }
 
 TEST(Prerender, BadInputExitsWithTheReasonAndWritesNothing) {
