@@ -394,8 +394,8 @@ struct Service::Impl {
       }
       send_json(res, {{"width_mm", mesh.width_mm},
                       {"height_mm", mesh.height_mm},
-                      {"image_width", s->full_width},
-                      {"image_height", s->full_height},
+                      {"image_width", s->full.width},
+                      {"image_height", s->full.height},
                       {"v_mm", v},
                       {"arclength_mm", arclength},
                       {"wall_mm_per_flat_mm", scale}});
