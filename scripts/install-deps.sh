@@ -16,6 +16,7 @@ BUILD_PACKAGES=(
   libsqlite3-dev sqlite3 libsuitesparse-dev
   libzip-dev zip openssl  # zip, openssl: the tests make archives and certificates
   libopenblas0-pthread  # CHOLMOD's supernodal kernels: 2.4x faster than reference BLAS
+  orthanc orthanc-dicomweb dicom3tools  # the PACS tests: a real DICOMweb server, dciodvfy
 )
 # Runtime-only list, used by the runtime stage of docker/Dockerfile (--runtime).
 RUNTIME_PACKAGES=(

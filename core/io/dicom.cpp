@@ -695,7 +695,7 @@ std::string ds_list(const Vec& values) {
   return text;
 }
 
-bool valid_uid(const std::string& uid) {
+bool valid_uid(std::string_view uid) {
   if (uid.empty() || uid.size() > 64 || uid.front() == '.' || uid.back() == '.') return false;
   for (size_t n = 0; n < uid.size(); ++n) {
     const char c = uid[n];
@@ -711,11 +711,19 @@ bool valid_uid(const std::string& uid) {
   return true;
 }
 
+}  // namespace
+
+bool valid_dicom_uid(std::string_view uid) { return valid_uid(uid); }
+
+std::string new_dicom_uid() {
+  char buf[100];
+  return dcmGenerateUniqueIdentifier(buf, SITE_INSTANCE_UID_ROOT);
+}
+
+namespace {
+
 std::string uid_or_new(const std::string& uid, const char* field) {
-  if (uid.empty()) {
-    char buf[100];
-    return dcmGenerateUniqueIdentifier(buf, SITE_INSTANCE_UID_ROOT);
-  }
+  if (uid.empty()) return new_dicom_uid();
   if (!valid_uid(uid))
     throw InvalidInputError("write_dicom_series: metadata " + std::string(field) + " '" + uid +
                             "' is not a valid DICOM UID");

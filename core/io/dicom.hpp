@@ -2,6 +2,8 @@
 // DICOM CT series (DCMTK).
 #include <cstdint>
 #include <filesystem>
+#include <string>
+#include <string_view>
 
 #include "core/io/volume.hpp"
 
@@ -21,6 +23,13 @@ namespace colonflat {
 /// before allocating. IoError if `dir` cannot be listed. Messages name the file and the tag.
 /// Thread-safe: concurrent calls on different directories are fine.
 Volume read_dicom_series(const std::filesystem::path& dir, const VolumeLimits& limits = {});
+
+/// True if `uid` is a syntactically valid DICOM UID: 1-64 characters, digits in dot-separated
+/// components, no empty component, no leading zero in a component of more than one digit.
+bool valid_dicom_uid(std::string_view uid);
+
+/// A new globally unique UID under DCMTK's site root (for derived series and instances).
+std::string new_dicom_uid();
 
 struct DicomWriteOptions {
   /// Store unsigned pixels with RescaleIntercept `unsigned_intercept` (the phantom's form);
