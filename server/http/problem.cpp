@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/common/errors.hpp"
+#include "server/dicomweb/dicomweb_client.hpp"
 #include "server/http/iiif.hpp"
 
 namespace colonflat::server {
@@ -30,6 +31,8 @@ const char* title(int status) {
       return "Unprocessable Content";
     case 501:
       return "Not Implemented";
+    case 502:
+      return "Bad Gateway";
     case 503:
       return "Service Unavailable";
     default:
@@ -53,6 +56,12 @@ void send_problem_for(httplib::Response& res, std::exception_ptr error) {
     send_problem(res, e.status(), e.what());
   } catch (const IiifError& e) {
     send_problem(res, e.status(), e.what());
+  } catch (const DicomWebError& e) {
+    // The PACS failed, not the client: 502, with the PACS's own status (null if unreachable).
+    send_problem(res, 502, e.what());
+    nlohmann::json body = nlohmann::json::parse(res.body);
+    body["pacs_status"] = e.status() > 0 ? nlohmann::json(e.status()) : nlohmann::json();
+    res.set_content(body.dump(), "application/problem+json");
   } catch (const InvalidInputError& e) {
     send_problem(res, 400, e.what());
   } catch (const TopologyError& e) {

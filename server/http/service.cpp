@@ -14,11 +14,15 @@
 
 #include "core/common/atomic_file.hpp"
 #include "core/common/errors.hpp"
+#include "core/io/dicom_source.hpp"
 #include "core/io/volume_io.hpp"
 #include "core/render/image_encoding.hpp"
 #include "core/render/renderer.hpp"
 #include "core/study/linked_views.hpp"
+#include "core/study/study_export.hpp"
 #include "core/study/study_scene.hpp"
+#include "server/dicomweb/dicomweb_client.hpp"
+#include "server/dicomweb/pacs_source.hpp"
 #include "server/http/access.hpp"
 #include "server/http/iiif.hpp"
 #include "server/http/metrics.hpp"
@@ -96,6 +100,69 @@ void send_json(httplib::Response& res, const json& body, int status = 200) {
   res.set_content(body.dump(), "application/json");
 }
 
+// The configured PACS endpoints by name. Throws InvalidInputError for a malformed or repeated one.
+std::map<std::string, DicomWebEndpoint> pacs_endpoints(const ServiceConfig& c) {
+  std::vector<DicomWebEndpoint> list;
+  for (const auto& spec : c.dicomweb) list.push_back(parse_dicomweb_endpoint(spec));
+  for (const auto& spec : c.dicomweb_auth) apply_dicomweb_auth(list, spec);
+  std::map<std::string, DicomWebEndpoint> by_name;
+  for (auto& e : list)
+    if (!by_name.emplace(e.name, e).second)
+      throw InvalidInputError("--dicomweb: the name '" + e.name + "' is given twice");
+  return by_name;
+}
+
+// One line per finding for the report page: label, where along the colon, size, author.
+std::vector<std::string> findings_lines(const std::vector<AnnotationRecord>& annotations) {
+  std::vector<std::string> lines = {"colonflat findings: " + std::to_string(annotations.size())};
+  const auto mm = [](const json& v) { return std::to_string(std::lround(v.get<double>())); };
+  for (size_t n = 0; n < annotations.size(); ++n) {
+    const json a = json::parse(annotations[n].body, nullptr, false);
+    if (!a.is_object()) continue;
+    std::string line = std::to_string(n + 1) + ". " + a.value("label", std::string("(no label)"));
+    if (a.contains("arclength_mm")) line += ", " + mm(a["arclength_mm"]) + " mm from the rectum";
+    if (a.contains("u") && a.contains("v"))
+      line += " (flat u " + mm(a["u"]) + ", v " + mm(a["v"]) + " mm)";
+    if (a.contains("size")) line += ", size " + mm(a["size"]["mm"]) + " mm";
+    if (!a.value("author", std::string()).empty()) line += ", by " + a["author"].get<std::string>();
+    lines.push_back(line);
+  }
+  if (annotations.empty()) lines.push_back("No findings were marked.");
+  return lines;
+}
+
+// The PACS's STOW-RS reply as our API shows it: what was stored and what failed.
+json stow_summary(const json& reply) {
+  const auto sequence = [&](const char* tag) {
+    json out = json::array();
+    if (!reply.contains(tag) || !reply[tag].contains("Value")) return out;
+    for (const json& item : reply[tag]["Value"]) {
+      const auto value = [&](const char* t) {
+        return item.contains(t) && item[t].contains("Value") ? item[t]["Value"][0] : json();
+      };
+      out.push_back({{"sop_class_uid", value("00081150")},
+                     {"sop_instance_uid", value("00081155")},
+                     {"retrieve_url", value("00081190")},
+                     {"failure_reason", value("00081197")}});
+    }
+    return out;
+  };
+  return {{"stored", sequence("00081199")}, {"failed", sequence("00081198")}};
+}
+
+// A QIDO-RS series as our API lists it: identifiers and counts only, no patient attributes.
+json series_summary(const json& dataset) {
+  const auto value = [&](const char* tag) {
+    return dataset.contains(tag) && dataset[tag].contains("Value") && !dataset[tag]["Value"].empty()
+               ? dataset[tag]["Value"][0]
+               : json();
+  };
+  return {{"study_uid", value("0020000D")},    {"series_uid", value("0020000E")},
+          {"modality", value("00080060")},     {"description", value("0008103E")},
+          {"series_number", value("00200011")}, {"instances", value("00201209")},
+          {"study_date", value("00080020")},   {"study_description", value("00081030")}};
+}
+
 }  // namespace
 
 // Plain HTTP, or HTTPS with the configured certificate (cpp-httplib's OpenSSL server).
@@ -116,6 +183,7 @@ struct Service::Impl {
   std::unique_ptr<httplib::Server> server;
   httplib::Server& http;
   StudyStore store;
+  std::map<std::string, DicomWebEndpoint> pacs;  // before jobs: their first stage reads it
   JobRunner jobs;
   TileCache tiles;
   Metrics metrics;
@@ -131,7 +199,9 @@ struct Service::Impl {
         server(make_server(config)),
         http(*server),
         store(config.data_dir),
-        jobs(store, config.job_workers),
+        pacs(pacs_endpoints(config)),
+        jobs(store, config.job_workers, {},
+             [this](const std::string& id, const ProgressFn& p) { prepare_input(id, p); }),
         tiles(config.tile_cache_bytes),
         access{config.read_tokens, config.write_tokens} {
     for (const auto& id : store.recover()) jobs.enqueue(id);
@@ -391,6 +461,11 @@ struct Service::Impl {
                  render::ImageFormat::kPng);
     });
     annotation_routes(study);
+    http.Post(study + "/export", [this](const httplib::Request& req, httplib::Response& res) {
+      export_study(req, res);
+    });
+    http.Get(R"(/api/v1/dicomweb/([A-Za-z0-9_.-]{1,64})/series)",
+             [this](const httplib::Request& req, httplib::Response& res) { search_pacs(req, res); });
     const std::string iiif = R"(/iiif/3/([0-9a-f]{16}))";
     http.Get(study + R"(/tiles/(\d+)/(\d+)/(\d+)\.(png|jpg|webp))",
              [this](const httplib::Request& req, httplib::Response& res) { xyz_tile(req, res); });
@@ -649,6 +724,7 @@ struct Service::Impl {
       } catch (const json::exception&) {
         throw InvalidInputError("the body is neither a multipart upload nor JSON {\"path\": …}");
       }
+      if (body.is_object() && body.contains("source")) return create_pacs_study(body["source"], res);
       if (!body.contains("path") || !body["path"].is_string())
         throw InvalidInputError("JSON body needs a string 'path'");
       const fs::path source = import_path(body["path"].get<std::string>());
@@ -673,6 +749,113 @@ struct Service::Impl {
     jobs.enqueue(r.id);
     res.set_header("Location", "/api/v1/studies/" + r.id);
     send_json(res, record(*store.get(r.id)), 202);
+  }
+
+  // A study from a PACS series: validated and recorded here, retrieved by the job (never on an
+  // HTTP thread), which also checks that the series is a complete CT.
+  void create_pacs_study(const json& source, httplib::Response& res) {
+    if (!source.is_object() || !source.contains("dicomweb"))
+      throw InvalidInputError("source must be {\"dicomweb\": {\"server\", \"study\", \"series\"}}");
+    const DicomWebSource s = parse_dicomweb_source(source["dicomweb"], pacs);
+    const StudyRecord r = store.create(kDicomWebInputName);
+    try {
+      std::error_code ec;
+      fs::create_directories(store.input_dir(r.id), ec);
+      write_dicomweb_source(store.input_dir(r.id), s);
+    } catch (...) {
+      store.remove(r.id);
+      throw;
+    }
+    jobs.enqueue(r.id);
+    res.set_header("Location", "/api/v1/studies/" + r.id);
+    send_json(res, record(*store.get(r.id)), 202);
+  }
+
+  // The job's first stage for a PACS study; other studies' input is in place already.
+  void prepare_input(const std::string& id, const ProgressFn& progress) {
+    const auto source = read_dicomweb_source(store.input_dir(id));
+    if (!source) return;
+    const auto endpoint = pacs.find(source->server);
+    if (endpoint == pacs.end())
+      throw InvalidInputError("the study's PACS '" + source->server +
+                              "' is no longer configured (--dicomweb)");
+    retrieve_dicomweb_source(endpoint->second, *source, store.input_dir(id), progress);
+  }
+
+  const DicomWebEndpoint& endpoint_named(const std::string& name) const {
+    const auto it = pacs.find(name);
+    if (it == pacs.end())
+      throw NotFound("no DICOMweb server '" + name + "' is configured (--dicomweb NAME=URL)");
+    return it->second;
+  }
+
+  // The PACS to export to: the request's {"server"}, else the one the study came from.
+  std::string export_target(const httplib::Request& req, const std::string& id) const {
+    if (!req.body.empty()) {
+      const json in = request_json(req);
+      if (in.contains("server")) {
+        if (!in["server"].is_string()) throw InvalidInputError("server must be a string");
+        return in["server"].get<std::string>();
+      }
+    }
+    if (const auto source = read_dicomweb_source(store.input_dir(id))) return source->server;
+    throw InvalidInputError("the study did not come from a PACS: name one, {\"server\": NAME}");
+  }
+
+  // Renders the results as Secondary Captures into the source study and stores them by STOW-RS.
+  void export_study(const httplib::Request& req, httplib::Response& res) {
+    const std::string id = req.matches[1];
+    const auto s = opened(id);
+    const DicomWebEndpoint& endpoint = endpoint_named(export_target(req, id));
+    const fs::path dicom = store.input_dir(id) / kDicomWebInputName;
+    std::error_code ec;
+    if (!fs::is_directory(dicom, ec))
+      throw Conflict("study '" + id + "' was not made from a DICOM series: nothing to file it under");
+    const std::string study_uid = s->view->record["input"].value("study_instance_uid", "");
+    const SourceStudyAttributes source = read_source_study_attributes(dicom, study_uid);
+    const fs::path out = temporary_sibling(store.study_dir(id).parent_path() / "export");
+    std::vector<StudyExportFile> files;
+    try {
+      {
+        std::lock_guard lock(render_mutex);
+        files = write_study_export(*s->view, *s->renderer, findings_lines(store.annotations(id)),
+                                   source, out);
+      }
+      std::vector<fs::path> paths;
+      for (const auto& f : files) paths.push_back(f.file);
+      json reply = stow_summary(DicomWebClient(endpoint).store(paths));
+      fs::remove_all(out, ec);
+      if (reply["stored"].size() != files.size())
+        throw DicomWebError(0, "PACS '" + endpoint.name + "' stored " +
+                                     std::to_string(reply["stored"].size()) + " of " +
+                                     std::to_string(files.size()) + " instances (" +
+                                     std::to_string(reply["failed"].size()) + " failed)");
+      reply["server"] = endpoint.name;
+      reply["study_uid"] = source.study_instance_uid;
+      reply["series"] = json::array();
+      for (const auto& f : files)
+        if (reply["series"].empty() || reply["series"].back()["series_uid"] != f.series_instance_uid)
+          reply["series"].push_back({{"series_uid", f.series_instance_uid}, {"kind", f.kind}});
+      send_json(res, reply);
+    } catch (...) {
+      fs::remove_all(out, ec);
+      throw;
+    }
+  }
+
+  // QIDO-RS series search on a configured PACS; patient-free fields only (see series_summary).
+  void search_pacs(const httplib::Request& req, httplib::Response& res) {
+    const DicomWebEndpoint& endpoint = endpoint_named(req.matches[1]);
+    std::vector<std::pair<std::string, std::string>> query = {
+        {"includefield", "0008103E,00201209,00200011,00080020,00081030"}};
+    for (const auto& [ours, theirs] : {std::pair{"modality", "Modality"},
+                                       std::pair{"study", "StudyInstanceUID"},
+                                       std::pair{"limit", "limit"}, std::pair{"offset", "offset"}})
+      if (req.has_param(ours)) query.emplace_back(theirs, req.get_param_value(ours));
+    json list = json::array();
+    for (const json& dataset : DicomWebClient(endpoint).search_series(query))
+      list.push_back(series_summary(dataset));
+    send_json(res, {{"server", endpoint.name}, {"series", list}});
   }
 
   static std::string safe_upload_name(const std::string& name) {

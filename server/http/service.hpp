@@ -28,13 +28,17 @@ struct ServiceConfig {
   /// recently used one is closed when another is opened, and reopens on its next request.
   int max_open_studies = 4;
   bool access_log = true;  ///< one line per request on stderr: method, path, status, ms
+  /// PACS endpoints, "NAME=URL" (the DICOMweb root), and their credentials "NAME=USER:PASSWORD";
+  /// requests name an endpoint, never give a URL or credentials.
+  std::vector<std::string> dicomweb, dicomweb_auth;
   /// HTTPS when both are given (PEM files); otherwise plain HTTP, e.g. behind a TLS proxy.
   std::filesystem::path tls_cert, tls_key;
 };
 
 class Service {
  public:
-  /// Opens the store, recovers interrupted jobs and prepares the routes. Throws IoError.
+  /// Opens the store, recovers interrupted jobs and prepares the routes. Throws IoError, and
+  /// InvalidInputError for a malformed --dicomweb or --dicomweb-auth.
   explicit Service(ServiceConfig config);
   ~Service();
   Service(const Service&) = delete;

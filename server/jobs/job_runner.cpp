@@ -16,8 +16,9 @@ struct Interrupted {
 
 }  // namespace
 
-JobRunner::JobRunner(StudyStore& store, int workers, PrecomputeOptions options)
-    : store_(store), options_(std::move(options)) {
+JobRunner::JobRunner(StudyStore& store, int workers, PrecomputeOptions options,
+                     PrepareInput prepare)
+    : store_(store), options_(std::move(options)), prepare_(std::move(prepare)) {
   for (int i = 0; i < std::max(1, workers); ++i) workers_.emplace_back([this] { work(); });
 }
 
@@ -111,6 +112,7 @@ void JobRunner::run(const std::string& id) {
     changed();
   };
   try {
+    if (prepare_) prepare_(id, progress);
     run_precompute(store_.input_dir(id) / record->input_name, store_.study_dir(id), options_,
                    progress);
     store_.set_ready(id);

@@ -5,6 +5,7 @@
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <mutex>
 #include <set>
 #include <string>
@@ -18,8 +19,15 @@ namespace colonflat::server {
 
 class JobRunner {
  public:
-  /// Starts `workers` threads (at least 1) that run run_precompute on queued studies.
-  JobRunner(StudyStore& store, int workers, PrecomputeOptions options = {});
+  /// Runs on the worker before the precompute, to bring the study's input into its input_dir
+  /// (e.g. retrieve a series from a PACS); reports through `progress` like a precompute stage
+  /// (which may throw to cancel). Its colonflat::Error fails the job with the error's message.
+  using PrepareInput = std::function<void(const std::string& id, const ProgressFn& progress)>;
+
+  /// Starts `workers` threads (at least 1) that run `prepare` (if any), then run_precompute, on
+  /// queued studies.
+  JobRunner(StudyStore& store, int workers, PrecomputeOptions options = {},
+            PrepareInput prepare = {});
   /// Stops taking jobs, interrupts the running ones (they stay queued in the store, to run again
   /// after a restart) and joins the workers.
   ~JobRunner();
@@ -44,6 +52,7 @@ class JobRunner {
 
   StudyStore& store_;
   PrecomputeOptions options_;
+  PrepareInput prepare_;
   mutable std::mutex mutex_;
   std::condition_variable wake_, change_;
   std::deque<std::string> queue_;

@@ -1,0 +1,92 @@
+#include "core/study/study_export.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/common/errors.hpp"
+#include "core/io/dicom.hpp"
+#include "core/io/secondary_capture.hpp"
+#include "core/render/text_page.hpp"
+
+namespace colonflat {
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr int kFlatSeriesNumber = 901, kReportSeriesNumber = 902;
+
+SecondaryCaptureImage rgb_of(const render::RgbaImage& image) {
+  SecondaryCaptureImage out{image.width, image.height, {}};
+  out.rgb.resize(size_t(image.width) * size_t(image.height) * 3);
+  for (size_t p = 0, n = size_t(image.width) * size_t(image.height); p < n; ++p)
+    std::copy_n(image.pixels.data() + p * 4, 3, out.rgb.data() + p * 3);
+  return out;
+}
+
+double scale_of(const render::FlatMesh& mesh, const StudyExportOptions& o) {
+  if (o.px_per_mm > 0) return o.px_per_mm;
+  return std::clamp(512.0 / mesh.width_mm, 1.0, 4.0);
+}
+
+StudyExportFile write(const render::RgbaImage& image, const SourceStudyAttributes& source,
+                      const SecondaryCaptureInstance& instance, const fs::path& file,
+                      const char* kind) {
+  const std::string sop = write_secondary_capture(rgb_of(image), source, instance, file);
+  return {file, instance.series_instance_uid, sop, kind};
+}
+
+}  // namespace
+
+std::vector<StudyExportFile> write_study_export(const StudyView& view, render::Renderer& renderer,
+                                                const std::vector<std::string>& findings,
+                                                const SourceStudyAttributes& source,
+                                                const fs::path& out_dir,
+                                                const StudyExportOptions& options) {
+  if (view.segments.empty())
+    throw InvalidInputError(view.dir.string() + ": the study has no flattened segment to export");
+  if (options.part_px < 16 || options.part_px > 8192)
+    throw InvalidInputError("write_study_export: part_px must be within [16, 8192]");
+  const render::FlatMesh& mesh = view.segments.front().scene->mesh;
+  const double scale = scale_of(mesh, options);
+  const int width = std::max(1, int(std::lround(mesh.width_mm * scale)));
+  const int64_t total = std::max<int64_t>(1, std::llround(mesh.height_mm * scale));
+  const int parts = int((total + options.part_px - 1) / options.part_px);
+  std::error_code ec;
+  fs::create_directories(out_dir, ec);
+  if (ec) throw IoError("cannot create " + out_dir.string() + ": " + ec.message());
+  std::vector<StudyExportFile> files;
+  SecondaryCaptureInstance flat;
+  flat.series_instance_uid = new_dicom_uid();
+  flat.series_number = kFlatSeriesNumber;
+  // A series-level attribute must be the same in every instance: the part goes in ImageComments.
+  flat.series_description = "colonflat conformal flattened colon (" + std::to_string(parts) +
+                            (parts == 1 ? " part)" : " parts)");
+  for (int k = 0; k < parts; ++k) {
+    render::FlatRequest r;
+    r.u0 = 0;
+    r.u1 = mesh.width_mm;
+    r.v0 = double(k) * options.part_px / scale;
+    r.v1 = std::min(mesh.height_mm, double(k + 1) * options.part_px / scale);
+    r.width = width;
+    r.height = int(std::min<int64_t>(options.part_px, total - int64_t(k) * options.part_px));
+    r.mode = options.mode;
+    const std::string part = "part " + std::to_string(k + 1) + " of " + std::to_string(parts);
+    flat.instance_number = k + 1;
+    flat.image_comments = part + ": " + std::to_string(std::lround(r.v0)) + "-" +
+                          std::to_string(std::lround(r.v1)) + " mm from the rectum end";
+    flat.derivation_description =
+        "conformal flattening of the colon wall, ray cast from the CT (colonflat)";
+    files.push_back(write(renderer.render_flat(r), source, flat,
+                          out_dir / ("flat-" + std::to_string(k + 1) + ".dcm"), "flat"));
+  }
+  SecondaryCaptureInstance report;
+  report.series_instance_uid = new_dicom_uid();
+  report.series_number = kReportSeriesNumber;
+  report.series_description = "colonflat findings report";
+  report.derivation_description = "findings marked on the flattened colon (colonflat)";
+  files.push_back(
+      write(render::render_text_page(findings), source, report, out_dir / "report.dcm", "report"));
+  return files;
+}
+
+}  // namespace colonflat

@@ -1,0 +1,42 @@
+#pragma once
+// A ready study's results as DICOM Secondary Captures for the PACS: the flattened colon in parts
+// of a sensible size, and a page of the findings. The caller sends the files (STOW-RS).
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "core/io/dicom_source.hpp"
+#include "core/render/renderer.hpp"
+#include "core/study/study_scene.hpp"
+
+namespace colonflat {
+
+struct StudyExportOptions {
+  /// Pixels per mm of the rectangle; 0: 512 pixels around the colon, within [1, 4] px/mm.
+  double px_per_mm = 0;
+  int part_px = 1024;  ///< pixels along the colon per image (the last part is shorter)
+  render::RenderMode mode = render::RenderMode::kEndoluminal;
+};
+
+struct StudyExportFile {
+  std::filesystem::path file;
+  std::string series_instance_uid, sop_instance_uid;
+  std::string kind;  ///< "flat" (a part of the flattened colon) or "report" (the findings page)
+};
+
+/// Ray casts the first flattened segment of `view` with `renderer` (its scene must be that
+/// segment's; the caller serialises the renderer) from the rectum end on, in parts of
+/// options.part_px pixels along the colon, and writes each into `out_dir` (created) as a
+/// Secondary Capture of one new series ("colonflat conformal flattened colon (n parts)", each
+/// instance's ImageComments "part k of n: a-b mm from the rectum end");
+/// then `findings` (text lines; the first a title) as a report page in a second new series.
+/// Every instance carries `source`'s patient and study attributes. Returns the files written,
+/// parts first. Throws InvalidInputError for a study without a flattened segment or bad
+/// options, and what the renderer and write_secondary_capture throw.
+std::vector<StudyExportFile> write_study_export(const StudyView& view, render::Renderer& renderer,
+                                                const std::vector<std::string>& findings,
+                                                const SourceStudyAttributes& source,
+                                                const std::filesystem::path& out_dir,
+                                                const StudyExportOptions& options = {});
+
+}  // namespace colonflat

@@ -1,0 +1,249 @@
+// The PACS round trip against a real Orthanc with its DICOMweb plugin: the small phantom's CT
+// series is uploaded to Orthanc, ingested through our API (WADO-RS on the job worker), flattened,
+// and exported back (STOW-RS) as Secondary Captures under the same study; the failures (PACS
+// unreachable, unknown series, not CT, missing slices) end as failed studies with their reason.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "core/io/dicom.hpp"
+#include "core/io/volume_io.hpp"
+#include "tests/support/dciodvfy.hpp"
+#include "tests/support/orthanc_process.hpp"
+#include "tests/support/phantom_cache.hpp"
+#include "tests/support/server_process.hpp"
+#include "tests/support/temp_dir.hpp"
+
+namespace colonflat {
+namespace {
+namespace fs = std::filesystem;
+using nlohmann::json;
+using testing::OrthancProcess;
+using testing::ServerProcess;
+
+constexpr const char* kSecondaryCapture = "1.2.840.10008.5.1.4.1.1.7";
+
+class Pacs : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    if (!testing::orthanc_installed()) return;
+    dir_ = new testing::TempDir();
+    fs::create_directories(dir_->path() / "orthanc");
+    orthanc_ = new OrthancProcess(dir_->path() / "orthanc");
+    const fs::path dicom = testing::small_phantom_dir() / "dicom";
+    const Volume ct = read_volume(dicom);
+    study_ = new std::string(ct.metadata().study_instance_uid);
+    series_ = new std::string(ct.metadata().series_instance_uid);
+    uploaded_ = orthanc_->upload_directory(dicom);
+    server_ = new ServerProcess(
+        {"--data", (dir_->path() / "data").string(), "--backend", "cpu", "--no-access-log",
+         "--dicomweb", "pacs=" + orthanc_->dicomweb_url(), "--dicomweb",
+         "closed=http://127.0.0.1:" + std::to_string(testing::free_port()) + "/dicom-web"});
+  }
+  static void TearDownTestSuite() {
+    delete server_;
+    delete orthanc_;
+    delete dir_;
+    delete study_;
+    delete series_;
+  }
+  void SetUp() override {
+    if (!testing::orthanc_installed()) GTEST_SKIP() << "Orthanc (/usr/sbin/Orthanc) is not installed";
+  }
+
+  static json create(const std::string& server, const std::string& study,
+                     const std::string& series, int expected_status = 202) {
+    const json request = {
+        {"source", {{"dicomweb", {{"server", server}, {"study", study}, {"series", series}}}}}};
+    auto r = server_->client().Post("/api/v1/studies", request.dump(), "application/json");
+    EXPECT_TRUE(r);
+    if (!r) return nullptr;
+    EXPECT_EQ(r->status, expected_status) << r->body;
+    return json::parse(r->body);
+  }
+  // Polls until the study is ready or failed; returns its record.
+  static json wait_done(const std::string& id) {
+    auto c = server_->client();
+    json s;
+    for (int i = 0; i < 1200; ++i) {
+      auto r = c.Get("/api/v1/studies/" + id);
+      if (!r) break;
+      s = json::parse(r->body);
+      if (s["status"] == "ready" || s["status"] == "failed") return s;
+      std::this_thread::sleep_for(std::chrono::milliseconds(250));
+    }
+    ADD_FAILURE() << "study " << id << " did not finish: " << s.dump();
+    return s;
+  }
+  // A small CT series of the phantom's study under a new series UID, written to `dir`.
+  static void write_small_series(const fs::path& dir) {
+    VolumeGeometry g;
+    g.dims = {32, 32, 8};
+    g.spacing = {1, 1, 2};
+    Volume v(g, int16_t{-1000});
+    v.metadata().study_instance_uid = *study_;
+    v.metadata().series_instance_uid = new_dicom_uid();
+    write_dicom_series(v, dir);
+  }
+  static std::string series_uid_of(const fs::path& dir) {
+    return read_dicom_series_uid(dir);
+  }
+  static std::string read_dicom_series_uid(const fs::path& dir) {
+    for (const auto& e : fs::directory_iterator(dir)) {
+      const std::string command = "dcmdump +P SeriesInstanceUID '" + e.path().string() + "'";
+      FILE* pipe = ::popen(command.c_str(), "r");
+      char line[512] = {};
+      std::string out = std::fgets(line, sizeof line, pipe) ? line : "";
+      ::pclose(pipe);
+      const size_t a = out.find('['), b = out.find(']');
+      if (a != std::string::npos && b != std::string::npos) return out.substr(a + 1, b - a - 1);
+    }
+    return {};
+  }
+  static void expect_failed_with(const json& created, const std::string& needle) {
+    const json s = wait_done(created["id"]);
+    EXPECT_EQ(s["status"], "failed") << s.dump();
+    EXPECT_NE(s["error"].get<std::string>().find(needle), std::string::npos) << s.dump();
+    auto health = server_->client().Get("/healthz");
+    ASSERT_TRUE(health);
+    EXPECT_EQ(health->status, 200);
+  }
+
+  static testing::TempDir* dir_;
+  static OrthancProcess* orthanc_;
+  static ServerProcess* server_;
+  static std::string *study_, *series_;
+  static int uploaded_;
+};
+testing::TempDir* Pacs::dir_ = nullptr;
+OrthancProcess* Pacs::orthanc_ = nullptr;
+ServerProcess* Pacs::server_ = nullptr;
+std::string* Pacs::study_ = nullptr;
+std::string* Pacs::series_ = nullptr;
+int Pacs::uploaded_ = 0;
+
+TEST_F(Pacs, QueryListsThePhantomSeriesWithoutPatientFields) {
+  EXPECT_EQ(uploaded_, 230);
+  auto r = server_->client().Get("/api/v1/dicomweb/pacs/series?modality=CT");
+  ASSERT_TRUE(r);
+  ASSERT_EQ(r->status, 200) << r->body;
+  const json list = json::parse(r->body)["series"];
+  bool found = false;
+  for (const json& s : list) {
+    EXPECT_FALSE(s.contains("patient_name") || s.contains("patient_id")) << s.dump();
+    if (s["series_uid"] == *series_) {
+      found = true;
+      EXPECT_EQ(s["study_uid"], *study_);
+      EXPECT_EQ(s["modality"], "CT");
+      EXPECT_EQ(s["instances"], 230) << s.dump();
+    }
+  }
+  EXPECT_TRUE(found) << r->body;
+  auto unknown = server_->client().Get("/api/v1/dicomweb/nowhere/series");
+  ASSERT_TRUE(unknown);
+  EXPECT_EQ(unknown->status, 404);
+  auto closed = server_->client().Get("/api/v1/dicomweb/closed/series");
+  ASSERT_TRUE(closed);
+  EXPECT_EQ(closed->status, 502) << closed->body;
+  EXPECT_EQ(closed->get_header_value("Content-Type"), "application/problem+json");
+}
+
+TEST_F(Pacs, IngestFlattenAndExportSecondaryCapturesIntoTheSameStudy) {
+  const json created = create("pacs", *study_, *series_);
+  EXPECT_TRUE(created["status"] == "queued" || created["status"] == "running") << created.dump();
+  const std::string id = created["id"];
+  const json done = wait_done(id);
+  ASSERT_EQ(done["status"], "ready") << done.dump();
+  auto c = server_->client();
+  const json finding = {{"u", done["rectangle"]["width"].get<double>() / 2},
+                        {"v", 300.0},
+                        {"label", "sessile polyp"},
+                        {"author", "test"}};
+  auto a = c.Post("/api/v1/studies/" + id + "/annotations", finding.dump(), "application/json");
+  ASSERT_TRUE(a);
+  EXPECT_EQ(a->status, 201) << a->body;
+
+  auto r = c.Post("/api/v1/studies/" + id + "/export", "", "application/json");
+  ASSERT_TRUE(r);
+  ASSERT_EQ(r->status, 200) << r->body;
+  const json exported = json::parse(r->body);
+  EXPECT_EQ(exported["study_uid"], *study_);
+  ASSERT_EQ(exported["series"].size(), 2u) << r->body;
+  ASSERT_GE(exported["stored"].size(), 2u) << r->body;
+  EXPECT_TRUE(exported["failed"].empty()) << r->body;
+
+  // In Orthanc: the new series sit under the source study, with the SC SOP class.
+  const json lookup = orthanc_->get_json("/studies?expand");
+  std::string orthanc_study;
+  for (const json& s : lookup)
+    if (s["MainDicomTags"]["StudyInstanceUID"] == *study_) orthanc_study = s["ID"];
+  ASSERT_FALSE(orthanc_study.empty());
+  int checked = 0;
+  for (const json& series : orthanc_->get_json("/studies/" + orthanc_study + "/series")) {
+    const std::string uid = series["MainDicomTags"]["SeriesInstanceUID"];
+    if (uid == *series_ || series["MainDicomTags"].value("Modality", "") != "OT") continue;
+    EXPECT_TRUE(uid == exported["series"][0]["series_uid"] ||
+                uid == exported["series"][1]["series_uid"])
+        << uid;
+    for (const json& instance : series["Instances"]) {
+      const std::string iid = instance;
+      const json tags = orthanc_->get_json("/instances/" + iid + "/simplified-tags");
+      EXPECT_EQ(tags["SOPClassUID"], kSecondaryCapture);
+      EXPECT_EQ(tags["StudyInstanceUID"], *study_);
+      EXPECT_EQ(tags["ImageType"], "DERIVED\\SECONDARY");
+      auto file = orthanc_->client().Get("/instances/" + iid + "/file");
+      ASSERT_TRUE(file && file->status == 200);
+      const fs::path local = dir_->path() / (iid + ".dcm");
+      std::ofstream(local, std::ios::binary) << file->body;
+      if (testing::dciodvfy_installed()) {
+        std::string output;
+        EXPECT_EQ(testing::dciodvfy_errors(local, &output), "") << output;
+      }
+      ++checked;
+    }
+  }
+  EXPECT_EQ(size_t(checked), exported["stored"].size());
+
+  // Our own Secondary Captures are not a CT series: ingesting one fails and says why.
+  expect_failed_with(create("pacs", *study_, exported["series"][1]["series_uid"]), "no CT series");
+}
+
+TEST_F(Pacs, BadSourcesAreRefusedBeforeAnyJob) {
+  create("nowhere", *study_, *series_, 400);
+  create("pacs", "1.2.x", *series_, 400);
+  create("pacs", *study_, "01.2", 400);
+  auto r = server_->client().Post("/api/v1/studies", R"({"source": {"dicomweb": "pacs"}})",
+                                  "application/json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 400);
+}
+
+TEST_F(Pacs, AnUnreachablePacsFailsTheStudy) {
+  expect_failed_with(create("closed", *study_, *series_), "unreachable");
+}
+
+TEST_F(Pacs, AnUnknownSeriesFailsTheStudy) {
+  expect_failed_with(create("pacs", *study_, "1.2.826.0.1.3680043.10.999.1"), "has no series");
+}
+
+TEST_F(Pacs, ANonCtSeriesFailsTheStudy) {
+  const fs::path mr = dir_->path() / "mr";
+  write_small_series(mr);
+  ASSERT_EQ(std::system(("dcmodify -nb -m Modality=MR '" + mr.string() + "'/*.dcm").c_str()), 0);
+  ASSERT_EQ(orthanc_->upload_directory(mr), 8);
+  expect_failed_with(create("pacs", *study_, series_uid_of(mr)), "no CT series");
+}
+
+TEST_F(Pacs, ASeriesWithAMissingSliceFailsTheStudy) {
+  const fs::path gap = dir_->path() / "gap";
+  write_small_series(gap);
+  fs::remove(gap / "IM00004.dcm");
+  ASSERT_EQ(orthanc_->upload_directory(gap), 7);
+  expect_failed_with(create("pacs", *study_, series_uid_of(gap)), "missing slice");
+}
+
+}  // namespace
+}  // namespace colonflat
