@@ -6,6 +6,7 @@
 #include <dcmtk/dcmdata/dcfilefo.h>
 
 #include <algorithm>
+#include <utility>
 #include <vector>
 
 #include "core/common/errors.hpp"
@@ -23,19 +24,22 @@ std::string text(DcmItem& ds, const DcmTagKey& key) {
 }
 
 SourceStudyAttributes attributes_of(DcmItem& ds) {
-  SourceStudyAttributes a;
-  a.specific_character_set = text(ds, DCM_SpecificCharacterSet);
-  a.patient_name = text(ds, DCM_PatientName);
-  a.patient_id = text(ds, DCM_PatientID);
-  a.patient_birth_date = text(ds, DCM_PatientBirthDate);
-  a.patient_sex = text(ds, DCM_PatientSex);
-  a.study_instance_uid = text(ds, DCM_StudyInstanceUID);
-  a.study_date = text(ds, DCM_StudyDate);
-  a.study_time = text(ds, DCM_StudyTime);
-  a.referring_physician_name = text(ds, DCM_ReferringPhysicianName);
-  a.study_id = text(ds, DCM_StudyID);
-  a.accession_number = text(ds, DCM_AccessionNumber);
-  a.study_description = text(ds, DCM_StudyDescription);
+  using A = SourceStudyAttributes;
+  static const std::pair<std::string A::*, DcmTagKey> fields[] = {
+      {&A::specific_character_set, DCM_SpecificCharacterSet},
+      {&A::patient_name, DCM_PatientName},
+      {&A::patient_id, DCM_PatientID},
+      {&A::patient_birth_date, DCM_PatientBirthDate},
+      {&A::patient_sex, DCM_PatientSex},
+      {&A::study_instance_uid, DCM_StudyInstanceUID},
+      {&A::study_date, DCM_StudyDate},
+      {&A::study_time, DCM_StudyTime},
+      {&A::referring_physician_name, DCM_ReferringPhysicianName},
+      {&A::study_id, DCM_StudyID},
+      {&A::accession_number, DCM_AccessionNumber},
+      {&A::study_description, DCM_StudyDescription}};
+  A a;
+  for (const auto& [member, key] : fields) a.*member = text(ds, key);
   return a;
 }
 

@@ -46,8 +46,8 @@ void check(const SecondaryCaptureImage& image, const SourceStudyAttributes& sour
   if (!valid_dicom_uid(source.study_instance_uid))
     throw InvalidInputError("write_secondary_capture: the source has no valid StudyInstanceUID");
   if (!valid_dicom_uid(instance.series_instance_uid))
-    throw InvalidInputError("write_secondary_capture: series UID '" +
-                            instance.series_instance_uid + "' is not a valid DICOM UID");
+    throw InvalidInputError("write_secondary_capture: series UID '" + instance.series_instance_uid +
+                            "' is not a valid DICOM UID");
 }
 
 // Patient and General Study modules, copied as stored: the PACS matches on them.

@@ -126,7 +126,8 @@ void draw_glyph(RgbaImage& image, char c, int x0, int y0, int scale) {
   const Glyph& g = font().at(c);
   for (int row = 0; row < kGlyphH; ++row)
     for (int col = 0; col < kGlyphW; ++col)
-      if (g[size_t(row)][col] == '#') fill(image, x0 + col * scale, y0 + row * scale, scale, scale, 0);
+      if (g[size_t(row)][col] == '#')
+        fill(image, x0 + col * scale, y0 + row * scale, scale, scale, 0);
 }
 
 }  // namespace
@@ -153,8 +154,8 @@ RgbaImage render_text_page(const std::vector<std::string>& lines, const TextPage
       draw_glyph(page, rows[r][i], o.margin + int(i) * kCellW * scale, y, scale);
   }
   if (!rows.empty() && !lines.empty())  // the title's rule, under its last wrapped row
-    fill(page, o.margin, o.margin + int(wrap(drawable(lines[0]), size_t(columns)).size()) *
-                                        kCellH * scale - scale,
+    fill(page, o.margin,
+         o.margin + int(wrap(drawable(lines[0]), size_t(columns)).size()) * kCellH * scale - scale,
          page.width - 2 * o.margin, scale, 0);
   return page;
 }

@@ -19,6 +19,7 @@ struct TextPageOptions {
 /// 6x9 dots per character. ASCII letters are drawn as capitals; characters the font lacks
 /// (non-ASCII, control) as '?'. Throws InvalidInputError if the width leaves no room for one
 /// character or the page would exceed 65535 pixels in height.
-RgbaImage render_text_page(const std::vector<std::string>& lines, const TextPageOptions& options = {});
+RgbaImage render_text_page(const std::vector<std::string>& lines,
+                           const TextPageOptions& options = {});
 
 }  // namespace colonflat::render

@@ -98,9 +98,10 @@ Command add_serve_command(CLI::App& app) {
                   "PACS DICOMweb root NAME=URL, e.g. pacs=http://127.0.0.1:8042/dicom-web "
                   "(repeatable; requests name the PACS)");
   // Credentials never come in requests and are never logged; a config file keeps them off `ps`.
-  cmd->add_option("--dicomweb-auth", config->dicomweb_auth,
-                  "HTTP basic credentials of a --dicomweb endpoint, NAME=USER:PASSWORD (repeatable; "
-                  "better in --config)");
+  cmd->add_option(
+      "--dicomweb-auth", config->dicomweb_auth,
+      "HTTP basic credentials of a --dicomweb endpoint, NAME=USER:PASSWORD (repeatable; "
+      "better in --config)");
   auto config_file = std::make_shared<std::string>();
   // Tokens belong in a file rather than on a command line that `ps` shows.
   cmd->add_option("--config", *config_file,

@@ -79,8 +79,7 @@ void write_instance(const fs::path& file, std::string_view bytes) {
 
 DicomWebEndpoint parse_dicomweb_endpoint(const std::string& spec) {
   const size_t eq = spec.find('=');
-  if (eq == std::string::npos)
-    throw InvalidInputError("--dicomweb '" + spec + "' is not NAME=URL");
+  if (eq == std::string::npos) throw InvalidInputError("--dicomweb '" + spec + "' is not NAME=URL");
   DicomWebEndpoint e;
   e.name = spec.substr(0, eq);
   const std::string url = spec.substr(eq + 1);
@@ -90,7 +89,8 @@ DicomWebEndpoint parse_dicomweb_endpoint(const std::string& spec) {
   const size_t scheme_end = url.find("://");
   const std::string scheme = scheme_end == std::string::npos ? "" : url.substr(0, scheme_end);
   if (scheme != "http" && scheme != "https")
-    throw InvalidInputError("--dicomweb " + e.name + ": the URL must start with http:// or https://");
+    throw InvalidInputError("--dicomweb " + e.name +
+                            ": the URL must start with http:// or https://");
   const size_t path_start = std::min(url.find('/', scheme_end + 3), url.size());
   const std::string authority = url.substr(scheme_end + 3, path_start - scheme_end - 3);
   if (authority.find('@') != std::string::npos)
@@ -171,8 +171,8 @@ size_t DicomWebClient::retrieve_series(const std::string& study, const std::stri
   try {
     parts = parse_multipart(body, multipart_boundary(content_type));
   } catch (const InvalidInputError& e) {
-    throw DicomWebError(0, where() + ": the answer for " + what + " is not valid multipart (" +
-                               e.what() + ")");
+    throw DicomWebError(
+        0, where() + ": the answer for " + what + " is not valid multipart (" + e.what() + ")");
   }
   std::error_code ec;
   fs::create_directories(dir, ec);
@@ -196,9 +196,8 @@ json DicomWebClient::store(const std::vector<fs::path>& files) {
   const std::string boundary = make_boundary();
   const std::string body = build_multipart(parts, kDicomType, boundary);
   httplib::Client c = connect(endpoint_);
-  const auto res = c.Post(
-      endpoint_.root + "/studies", {{"Accept", "application/dicom+json"}}, body,
-      "multipart/related; type=\"application/dicom\"; boundary=" + boundary);
+  const auto res = c.Post(endpoint_.root + "/studies", {{"Accept", "application/dicom+json"}}, body,
+                          "multipart/related; type=\"application/dicom\"; boundary=" + boundary);
   if (!res)
     throw DicomWebError(0, where() + " is unreachable (" + httplib::to_string(res.error()) + ")");
   if (res->status != 200 && res->status != 202)

@@ -15,9 +15,9 @@
 namespace colonflat::server {
 
 struct DicomWebEndpoint {
-  std::string name;    ///< how requests refer to it
-  std::string origin;  ///< scheme://host[:port]
-  std::string root;    ///< the DICOMweb root path without a trailing slash, e.g. /dicom-web
+  std::string name;            ///< how requests refer to it
+  std::string origin;          ///< scheme://host[:port]
+  std::string root;            ///< the DICOMweb root path without a trailing slash, e.g. /dicom-web
   std::string user, password;  ///< HTTP basic authentication when user is not empty
   /// origin + root: what messages show (never credentials).
   [[nodiscard]] std::string url() const { return origin + root; }

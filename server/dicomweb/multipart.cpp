@@ -57,8 +57,8 @@ size_t find_delimiter(std::string_view body, const std::string& dash_boundary, s
     if (at == 0 || body[at - 1] == '\n') {
       // Only "--", padding or the line end may follow: a longer boundary is another delimiter.
       const size_t after = at + dash_boundary.size();
-      if (after == body.size() || std::string_view("- \t\r\n").find(body[after]) !=
-                                      std::string_view::npos)
+      if (after == body.size() ||
+          std::string_view("- \t\r\n").find(body[after]) != std::string_view::npos)
         return at;
     }
   return std::string_view::npos;
@@ -130,9 +130,9 @@ std::vector<MultipartPart> parse_multipart(std::string_view body, std::string_vi
   for (;;) {
     const size_t after = at + dash.size();
     if (body.substr(after, 2) == "--") return parts;  // the closing delimiter
-    const size_t headers = next_line(body, after);  // transport padding up to the line end
-    const size_t next = headers == std::string_view::npos ? headers
-                                                          : find_delimiter(body, dash, headers);
+    const size_t headers = next_line(body, after);    // transport padding up to the line end
+    const size_t next =
+        headers == std::string_view::npos ? headers : find_delimiter(body, dash, headers);
     const std::string part = "part " + std::to_string(parts.size() + 1);
     if (next == std::string_view::npos)
       throw InvalidInputError("multipart: " + part +

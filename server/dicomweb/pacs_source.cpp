@@ -41,8 +41,9 @@ DicomWebSource parse_dicomweb_source(const json& request,
 }
 
 void write_dicomweb_source(const fs::path& input_dir, const DicomWebSource& source) {
-  const json j = {{"dicomweb",
-                   {{"server", source.server}, {"study", source.study}, {"series", source.series}}}};
+  const json j = {
+      {"dicomweb",
+       {{"server", source.server}, {"study", source.study}, {"series", source.series}}}};
   write_file_atomically(input_dir / kSourceFile, j.dump(2));
 }
 
@@ -65,9 +66,9 @@ void retrieve_dicomweb_source(const DicomWebEndpoint& endpoint, const DicomWebSo
   const fs::path staging = temporary_sibling(target);
   try {
     DicomWebClient client(endpoint);
-    const size_t count = client.retrieve_series(
-        source.study, source.series, staging,
-        [&](size_t) { report_progress(progress, "retrieving", 0.5); });
+    const size_t count = client.retrieve_series(source.study, source.series, staging, [&](size_t) {
+      report_progress(progress, "retrieving", 0.5);
+    });
     report_progress(progress, "retrieving", 0.9);
     try {
       (void)read_dicom_series(staging);  // not CT, missing slices, …: the reader says which

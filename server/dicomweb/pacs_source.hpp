@@ -13,7 +13,7 @@
 namespace colonflat::server {
 
 struct DicomWebSource {
-  std::string server;  ///< the configured endpoint's name
+  std::string server;         ///< the configured endpoint's name
   std::string study, series;  ///< StudyInstanceUID, SeriesInstanceUID
 };
 

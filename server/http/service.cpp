@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cstring>
 #include <fstream>
+#include <functional>
 #include <iostream>
 #include <map>
 #include <mutex>
@@ -157,10 +158,10 @@ json series_summary(const json& dataset) {
                ? dataset[tag]["Value"][0]
                : json();
   };
-  return {{"study_uid", value("0020000D")},    {"series_uid", value("0020000E")},
-          {"modality", value("00080060")},     {"description", value("0008103E")},
+  return {{"study_uid", value("0020000D")},     {"series_uid", value("0020000E")},
+          {"modality", value("00080060")},      {"description", value("0008103E")},
           {"series_number", value("00200011")}, {"instances", value("00201209")},
-          {"study_date", value("00080020")},   {"study_description", value("00081030")}};
+          {"study_date", value("00080020")},    {"study_description", value("00081030")}};
 }
 
 }  // namespace
@@ -464,8 +465,9 @@ struct Service::Impl {
     http.Post(study + "/export", [this](const httplib::Request& req, httplib::Response& res) {
       export_study(req, res);
     });
-    http.Get(R"(/api/v1/dicomweb/([A-Za-z0-9_.-]{1,64})/series)",
-             [this](const httplib::Request& req, httplib::Response& res) { search_pacs(req, res); });
+    http.Get(
+        R"(/api/v1/dicomweb/([A-Za-z0-9_.-]{1,64})/series)",
+        [this](const httplib::Request& req, httplib::Response& res) { search_pacs(req, res); });
     const std::string iiif = R"(/iiif/3/([0-9a-f]{16}))";
     http.Get(study + R"(/tiles/(\d+)/(\d+)/(\d+)\.(png|jpg|webp))",
              [this](const httplib::Request& req, httplib::Response& res) { xyz_tile(req, res); });
@@ -724,7 +726,8 @@ struct Service::Impl {
       } catch (const json::exception&) {
         throw InvalidInputError("the body is neither a multipart upload nor JSON {\"path\": …}");
       }
-      if (body.is_object() && body.contains("source")) return create_pacs_study(body["source"], res);
+      if (body.is_object() && body.contains("source"))
+        return create_pacs_study(body["source"], res);
       if (!body.contains("path") || !body["path"].is_string())
         throw InvalidInputError("JSON body needs a string 'path'");
       const fs::path source = import_path(body["path"].get<std::string>());
@@ -735,13 +738,25 @@ struct Service::Impl {
         if (ec) throw IoError(source.filename().string() + ": cannot import: " + ec.message());
       };
     }
+    queue_study(
+        input_name,
+        [&](const fs::path& dir) {
+          fill(dir);
+          // Validated before queueing: a file that is no readable CT never becomes a job.
+          (void)read_volume(dir / input_name);
+        },
+        res);
+  }
+
+  // A new study whose input directory `fill` prepares (its error removes the study again),
+  // queued and answered 202 with its record.
+  void queue_study(const std::string& input_name, const std::function<void(const fs::path&)>& fill,
+                   httplib::Response& res) {
     const StudyRecord r = store.create(input_name);
     try {
       std::error_code ec;
       fs::create_directories(store.input_dir(r.id), ec);
       fill(store.input_dir(r.id));
-      // Validated before queueing: a file that is no readable CT never becomes a job.
-      (void)read_volume(store.input_dir(r.id) / input_name);
     } catch (...) {
       store.remove(r.id);
       throw;
@@ -757,18 +772,8 @@ struct Service::Impl {
     if (!source.is_object() || !source.contains("dicomweb"))
       throw InvalidInputError("source must be {\"dicomweb\": {\"server\", \"study\", \"series\"}}");
     const DicomWebSource s = parse_dicomweb_source(source["dicomweb"], pacs);
-    const StudyRecord r = store.create(kDicomWebInputName);
-    try {
-      std::error_code ec;
-      fs::create_directories(store.input_dir(r.id), ec);
-      write_dicomweb_source(store.input_dir(r.id), s);
-    } catch (...) {
-      store.remove(r.id);
-      throw;
-    }
-    jobs.enqueue(r.id);
-    res.set_header("Location", "/api/v1/studies/" + r.id);
-    send_json(res, record(*store.get(r.id)), 202);
+    queue_study(
+        kDicomWebInputName, [&](const fs::path& dir) { write_dicomweb_source(dir, s); }, res);
   }
 
   // The job's first stage for a PACS study; other studies' input is in place already.
@@ -810,7 +815,8 @@ struct Service::Impl {
     const fs::path dicom = store.input_dir(id) / kDicomWebInputName;
     std::error_code ec;
     if (!fs::is_directory(dicom, ec))
-      throw Conflict("study '" + id + "' was not made from a DICOM series: nothing to file it under");
+      throw Conflict("study '" + id +
+                     "' was not made from a DICOM series: nothing to file it under");
     const std::string study_uid = s->view->record["input"].value("study_instance_uid", "");
     const SourceStudyAttributes source = read_source_study_attributes(dicom, study_uid);
     const fs::path out = temporary_sibling(store.study_dir(id).parent_path() / "export");
@@ -827,14 +833,15 @@ struct Service::Impl {
       fs::remove_all(out, ec);
       if (reply["stored"].size() != files.size())
         throw DicomWebError(0, "PACS '" + endpoint.name + "' stored " +
-                                     std::to_string(reply["stored"].size()) + " of " +
-                                     std::to_string(files.size()) + " instances (" +
-                                     std::to_string(reply["failed"].size()) + " failed)");
+                                   std::to_string(reply["stored"].size()) + " of " +
+                                   std::to_string(files.size()) + " instances (" +
+                                   std::to_string(reply["failed"].size()) + " failed)");
       reply["server"] = endpoint.name;
       reply["study_uid"] = source.study_instance_uid;
       reply["series"] = json::array();
       for (const auto& f : files)
-        if (reply["series"].empty() || reply["series"].back()["series_uid"] != f.series_instance_uid)
+        if (reply["series"].empty() ||
+            reply["series"].back()["series_uid"] != f.series_instance_uid)
           reply["series"].push_back({{"series_uid", f.series_instance_uid}, {"kind", f.kind}});
       send_json(res, reply);
     } catch (...) {
@@ -848,9 +855,9 @@ struct Service::Impl {
     const DicomWebEndpoint& endpoint = endpoint_named(req.matches[1]);
     std::vector<std::pair<std::string, std::string>> query = {
         {"includefield", "0008103E,00201209,00200011,00080020,00081030"}};
-    for (const auto& [ours, theirs] : {std::pair{"modality", "Modality"},
-                                       std::pair{"study", "StudyInstanceUID"},
-                                       std::pair{"limit", "limit"}, std::pair{"offset", "offset"}})
+    for (const auto& [ours, theirs] :
+         {std::pair{"modality", "Modality"}, std::pair{"study", "StudyInstanceUID"},
+          std::pair{"limit", "limit"}, std::pair{"offset", "offset"}})
       if (req.has_param(ours)) query.emplace_back(theirs, req.get_param_value(ours));
     json list = json::array();
     for (const json& dataset : DicomWebClient(endpoint).search_series(query))

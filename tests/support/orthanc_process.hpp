@@ -30,16 +30,15 @@ class OrthancProcess {
  public:
   /// `dir`: an empty directory for the configuration, the index and the storage.
   explicit OrthancProcess(const std::filesystem::path& dir) : port_(free_port()) {
-    const nlohmann::json config = {
-        {"Name", "colonflat-test"},
-        {"StorageDirectory", (dir / "storage").string()},
-        {"IndexDirectory", (dir / "index").string()},
-        {"HttpPort", port_},
-        {"DicomServerEnabled", false},
-        {"RemoteAccessAllowed", false},
-        {"AuthenticationEnabled", false},
-        {"Plugins", {plugin_path()}},
-        {"DicomWeb", {{"Enable", true}, {"Root", "/dicom-web/"}}}};
+    const nlohmann::json config = {{"Name", "colonflat-test"},
+                                   {"StorageDirectory", (dir / "storage").string()},
+                                   {"IndexDirectory", (dir / "index").string()},
+                                   {"HttpPort", port_},
+                                   {"DicomServerEnabled", false},
+                                   {"RemoteAccessAllowed", false},
+                                   {"AuthenticationEnabled", false},
+                                   {"Plugins", {plugin_path()}},
+                                   {"DicomWeb", {{"Enable", true}, {"Root", "/dicom-web/"}}}};
     const std::filesystem::path file = dir / "orthanc.json";
     std::ofstream(file) << config.dump(2);
     std::string exe = kOrthancExecutable, arg = file.string();

@@ -20,8 +20,7 @@ TEST(MultipartBoundary, QuotedOrNotInAnyParameterOrder) {
   EXPECT_THROW(multipart_boundary("application/dicom"), InvalidInputError);
   EXPECT_THROW(multipart_boundary("multipart/related; type=\"application/dicom\""),
                InvalidInputError);
-  EXPECT_THROW(multipart_boundary("multipart/related; boundary=\"unterminated"),
-               InvalidInputError);
+  EXPECT_THROW(multipart_boundary("multipart/related; boundary=\"unterminated"), InvalidInputError);
   EXPECT_THROW(multipart_boundary("multipart/related; boundary=" + std::string(71, 'x')),
                InvalidInputError);
 }

@@ -14,6 +14,7 @@
 #include "tests/support/dciodvfy.hpp"
 #include "tests/support/orthanc_process.hpp"
 #include "tests/support/phantom_cache.hpp"
+#include "tests/support/run_command.hpp"
 #include "tests/support/server_process.hpp"
 #include "tests/support/temp_dir.hpp"
 
@@ -51,11 +52,12 @@ class Pacs : public ::testing::Test {
     delete series_;
   }
   void SetUp() override {
-    if (!testing::orthanc_installed()) GTEST_SKIP() << "Orthanc (/usr/sbin/Orthanc) is not installed";
+    if (!testing::orthanc_installed())
+      GTEST_SKIP() << "Orthanc (/usr/sbin/Orthanc) is not installed";
   }
 
-  static json create(const std::string& server, const std::string& study,
-                     const std::string& series, int expected_status = 202) {
+  static json create(const std::string& server, const std::string& study, const std::string& series,
+                     int expected_status = 202) {
     const json request = {
         {"source", {{"dicomweb", {{"server", server}, {"study", study}, {"series", series}}}}}};
     auto r = server_->client().Post("/api/v1/studies", request.dump(), "application/json");
@@ -88,10 +90,8 @@ class Pacs : public ::testing::Test {
     v.metadata().series_instance_uid = new_dicom_uid();
     write_dicom_series(v, dir);
   }
+  // The SeriesInstanceUID of the files in `dir`, as DCMTK's dcmdump prints it.
   static std::string series_uid_of(const fs::path& dir) {
-    return read_dicom_series_uid(dir);
-  }
-  static std::string read_dicom_series_uid(const fs::path& dir) {
     for (const auto& e : fs::directory_iterator(dir)) {
       const std::string command = "dcmdump +P SeriesInstanceUID '" + e.path().string() + "'";
       FILE* pipe = ::popen(command.c_str(), "r");
@@ -243,6 +243,26 @@ TEST_F(Pacs, ASeriesWithAMissingSliceFailsTheStudy) {
   fs::remove(gap / "IM00004.dcm");
   ASSERT_EQ(orthanc_->upload_directory(gap), 7);
   expect_failed_with(create("pacs", *study_, series_uid_of(gap)), "missing slice");
+}
+
+TEST_F(Pacs, EndpointsComeFromTheConfigFileAndBadOnesStopTheStartWithoutThePassword) {
+  const fs::path config = dir_->path() / "serve.json";
+  std::ofstream(config) << json{
+      {"data", (dir_->path() / "data-config").string()},
+      {"dicomweb", {"cfg=" + orthanc_->dicomweb_url()}},
+      {"access-log", false}}.dump();
+  {
+    ServerProcess configured({"--config", config.string(), "--backend", "cpu"});
+    auto r = configured.client().Get("/api/v1/dicomweb/cfg/series?modality=CT");
+    ASSERT_TRUE(r);
+    EXPECT_EQ(r->status, 200) << r->body;
+    EXPECT_FALSE(json::parse(r->body)["series"].empty()) << r->body;
+  }
+  const auto bad = testing::run_colonflat("serve --data '" + (dir_->path() / "data-bad").string() +
+                                          "' --port 0 --dicomweb-auth nowhere=user:hunter2");
+  EXPECT_EQ(bad.exit_code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("--dicomweb-auth"), std::string::npos) << bad.output;
+  EXPECT_EQ(bad.output.find("hunter2"), std::string::npos) << bad.output;
 }
 
 }  // namespace
