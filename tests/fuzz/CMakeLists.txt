@@ -25,6 +25,12 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
     target_compile_options(${name} PRIVATE ${COLONFLAT_FUZZ_FLAGS})
     target_link_options(${name} PRIVATE ${COLONFLAT_FUZZ_FLAGS})
   endforeach()
+  # The multipart parser is one source of the server library, built on its own (no HTTP stack).
+  add_executable(fuzz_multipart fuzz_multipart.cpp ${PROJECT_SOURCE_DIR}/server/dicomweb/multipart.cpp)
+  target_include_directories(fuzz_multipart PRIVATE ${PROJECT_SOURCE_DIR})
+  target_link_libraries(fuzz_multipart PRIVATE colonflat_common)
+  target_compile_options(fuzz_multipart PRIVATE ${COLONFLAT_FUZZ_FLAGS})
+  target_link_options(fuzz_multipart PRIVATE ${COLONFLAT_FUZZ_FLAGS})
   # Writes the seed corpora with the library's own writers (a normal main, no libFuzzer).
   add_executable(fuzz_seeds fuzz_seeds.cpp)
   target_link_libraries(fuzz_seeds PRIVATE colonflat_io colonflat_surface ${COLONFLAT_FUZZ_STUDY})
