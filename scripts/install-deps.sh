@@ -17,6 +17,7 @@ BUILD_PACKAGES=(
   libzip-dev zip openssl  # zip, openssl: the tests make archives and certificates
   chromium  # the viewer tests drive it headless (tests/web)
   libopenblas0-pthread  # CHOLMOD's supernodal kernels: 2.4x faster than reference BLAS
+  orthanc orthanc-dicomweb dicom3tools  # the PACS tests: a real DICOMweb server, dciodvfy
 )
 # Runtime-only list, used by the runtime stage of docker/Dockerfile (--runtime).
 RUNTIME_PACKAGES=(
