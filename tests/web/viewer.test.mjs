@@ -104,6 +104,15 @@ async function drawnFraction(page) {
   });
 }
 
+// Polls `condition` (a function in this process) until it holds; fails after `seconds`.
+async function eventually(condition, what, seconds = 60) {
+  for (let i = 0; i < seconds * 10; ++i) {
+    if (await condition()) return;
+    await new Promise((done) => setTimeout(done, 100));
+  }
+  assert.fail(`${what} within ${seconds} s`);
+}
+
 async function imageLoaded(page, selector) {
   await page.waitForFunction((s) => {
     const image = document.querySelector(s);
@@ -154,11 +163,10 @@ describe('the reading-room viewer', { timeout: 900000 }, () => {
     await page.locator(`#studies tr[data-id="${studyId}"] a`).click();
     await page.waitForFunction(() => document.querySelector('#flat-view .openseadragon-canvas canvas'));
     await page.waitForFunction(() => /of wall here/.test(document.querySelector('#scale span').textContent));
-    await page.waitForTimeout(2500);  // tiles arrive
-    const tiles = tileRequests.filter(([url]) => /\/default\.jpg$/.test(url));
-    assert.ok(tiles.length > 0, 'no tile was requested');
-    assert.ok(tiles.every(([, status]) => status === 200), JSON.stringify(tiles.slice(0, 5)));
-    assert.ok(await drawnFraction(page) > 0.05, 'the flat view stayed black');
+    const tiles = () => tileRequests.filter(([url]) => /\/default\.jpg$/.test(url));
+    await eventually(() => tiles().length > 0, 'a tile was requested');
+    await eventually(async () => await drawnFraction(page) > 0.05, 'tiles were drawn');
+    assert.ok(tiles().every(([, status]) => status === 200), JSON.stringify(tiles().slice(0, 5)));
     await shot('02-flattened-colon-1280');
   });
 
@@ -219,10 +227,10 @@ describe('the reading-room viewer', { timeout: 900000 }, () => {
 
   it('switches the render mode in the tile requests', async () => {
     await page.locator('#mode').selectOption('curvature');
-    await page.waitForFunction(() => true);
-    await page.waitForTimeout(2500);
-    assert.ok(tileRequests.some(([url, status]) => /\/curvature\.jpg$/.test(url) && status === 200));
-    assert.ok(await drawnFraction(page) > 0.05);
+    await eventually(() => tileRequests.some(([url, status]) => /\/curvature\.jpg$/.test(url) &&
+                                                                status === 200),
+                     'a curvature tile arrived');
+    await eventually(async () => await drawnFraction(page) > 0.05, 'curvature tiles were drawn');
     await shot('05-curvature-mode');
   });
 
