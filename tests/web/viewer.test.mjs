@@ -5,6 +5,7 @@
 import assert from 'node:assert/strict';
 import { spawn, spawnSync } from 'node:child_process';
 import fs from 'node:fs';
+import http from 'node:http';
 import { createRequire } from 'node:module';
 import os from 'node:os';
 import path from 'node:path';
@@ -92,16 +93,32 @@ function writeTissueOnlyNifti(file) {
   fs.writeFileSync(file, Buffer.concat([header, voxels]));
 }
 
+// A plain static file server (no colonflat): what a prerendered pyramid must be enough for.
+function staticServer(root) {
+  const types = { '.html': 'text/html', '.js': 'text/javascript', '.json': 'application/json',
+                  '.jpg': 'image/jpeg', '.png': 'image/png', '.dzi': 'application/xml' };
+  const server = http.createServer((req, res) => {
+    const file = path.join(root, decodeURIComponent(new URL(req.url, 'http://x').pathname));
+    if (!file.startsWith(root) || !fs.existsSync(file) || !fs.statSync(file).isFile()) {
+      res.writeHead(404).end();
+      return;
+    }
+    res.writeHead(200, { 'Content-Type': types[path.extname(file)] || 'application/octet-stream' });
+    fs.createReadStream(file).pipe(res);
+  });
+  return new Promise((resolve) => server.listen(0, '127.0.0.1', () => resolve(server)));
+}
+
 // Fraction of the flat view's canvas that is not black: tiles were drawn.
-async function drawnFraction(page) {
-  return page.evaluate(() => {
-    const canvas = document.querySelector('#flat-view .openseadragon-canvas canvas');
+async function drawnFraction(page, canvasSelector = '#flat-view .openseadragon-canvas canvas') {
+  return page.evaluate((selector) => {
+    const canvas = document.querySelector(selector);
     const g = canvas.getContext('2d');
     const { data } = g.getImageData(0, 0, canvas.width, canvas.height);
     let lit = 0;
     for (let i = 0; i < data.length; i += 16) if (data[i] + data[i + 1] + data[i + 2] > 60) ++lit;
     return lit / (data.length / 16);
-  });
+  }, canvasSelector);
 }
 
 // Polls `condition` (a function in this process) until it holds; fails after `seconds`.
@@ -295,6 +312,42 @@ describe('the reading-room viewer', { timeout: 900000 }, () => {
     await other.waitForFunction(() => document.getElementById('message').hidden);
     await other.close();
     await stopServer(guarded.server);
+  });
+
+  it('shows prerendered IIIF and Deep Zoom pyramids in OpenSeadragon from a plain file server', async () => {
+    const root = path.join(work, 'static');
+    const study = path.join(work, 'data', 'studies', studyId, 'study');
+    for (const [format, out, level] of [['iiif', 'colon-iiif', '3'], ['dzi', 'dzi', '11']]) {
+      const run = spawnSync(cli, ['prerender', study, '--out', path.join(root, out), '--format',
+                                  format, '--max-level', level], { encoding: 'utf8' });
+      assert.equal(run.status, 0, run.stderr);
+    }
+    fs.cpSync(path.join(path.dirname(cli), 'web', 'vendor'), path.join(root, 'vendor'),
+              { recursive: true });
+    fs.writeFileSync(path.join(root, 'view.html'), `<!doctype html><meta charset="utf-8">
+      <link rel="icon" href="data:,"><div id="v" style="width:1000px;height:300px"></div>
+      <script src="vendor/openseadragon/openseadragon.min.js"></script>
+      <script>OpenSeadragon({ id: 'v', prefixUrl: 'vendor/openseadragon/images/', drawer: 'canvas',
+        degrees: 270,  // the strip lies along the colon, as in the viewer
+        tileSources: new URLSearchParams(location.search).get('src') });</script>`);
+    const files = await staticServer(root);
+    const url = `http://127.0.0.1:${files.address().port}`;
+    try {
+      for (const [name, src] of [['iiif', 'colon-iiif/info.json'], ['dzi', 'dzi/colon.dzi']]) {
+        const viewer = await browser.newPage({ viewport: { width: 1100, height: 400 } });
+        const tiles = [];
+        viewer.on('response', (r) => { if (r.url().endsWith('.jpg')) tiles.push(r.status()); });
+        await viewer.goto(`${url}/view.html?src=${src}`);
+        await viewer.waitForFunction(() => document.querySelector('#v .openseadragon-canvas canvas'));
+        await eventually(async () => await drawnFraction(viewer, '#v .openseadragon-canvas canvas') > 0.05,
+                         `the ${name} pyramid was drawn`);
+        assert.ok(tiles.length > 0 && tiles.every((status) => status === 200), `${name}: ${tiles}`);
+        await viewer.screenshot({ path: path.join(output, `10-prerendered-${name}.png`) });
+        await viewer.close();
+      }
+    } finally {
+      files.close();
+    }
   });
 
   it('logged no console errors', () => {
