@@ -4,7 +4,7 @@ import { getJson, setToken, studyPath, token } from './api.js';
 import { Findings } from './findings.js';
 import { FlatView } from './flat-view.js';
 import { LinkedViews } from './linked-views.js';
-import { setUpUploads, showStudies, stopFollowing } from './studies.js';
+import { keepListFresh, setUpUploads, showStudies, stopFollowing } from './studies.js';
 
 const message = document.getElementById('message');
 let tool = 'inspect';
@@ -69,6 +69,7 @@ function openList() {
   document.getElementById('list-page').hidden = false;
   document.getElementById('study-title').textContent = '';
   showStudies(showError);
+  keepListFresh(showError);
 }
 
 function route() {

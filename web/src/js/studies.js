@@ -76,20 +76,32 @@ function row(study, onChange) {
 }
 
 // Follows a computing study's events; reloads the list when it is done.
-function follow(study, tr, onChange) {
+function follow(study, onChange) {
   if (streams.has(study.id)) return;
   const abort = new AbortController();
   streams.set(study.id, abort);
-  const td = tr.querySelector('td[data-status]');
   streamEvents(studyPath(study.id, '/events'), (name, data) => {
-    if (data && td.isConnected) updateStatus(td, data);
+    // The list may have been redrawn since: update the row that is there now.
+    const td = document.querySelector(`#studies tr[data-id="${study.id}"] td[data-status]`);
+    if (data && td) updateStatus(td, data);
     if (name === 'ready' || name === 'failed') onChange.reload();
   }, abort.signal).catch(onChange.error).finally(() => streams.delete(study.id));
 }
 
+let refresh = null;
+
 export function stopFollowing() {
   for (const abort of streams.values()) abort.abort();
   streams.clear();
+  clearInterval(refresh);
+  refresh = null;
+}
+
+// Studies also arrive from other readers, uploads elsewhere and PACS integrations: the list
+// refreshes itself while it is shown.
+export function keepListFresh(onError, seconds = 3) {
+  clearInterval(refresh);
+  refresh = setInterval(() => showStudies(onError), seconds * 1000);
 }
 
 export async function showStudies(onError) {
@@ -108,7 +120,7 @@ export async function showStudies(onError) {
   for (const study of studies) {
     const tr = row(study, onChange);
     body.append(tr);
-    if (study.status === 'queued' || study.status === 'running') follow(study, tr, onChange);
+    if (study.status === 'queued' || study.status === 'running') follow(study, onChange);
   }
   document.getElementById('no-studies').hidden = studies.length > 0;
 }
