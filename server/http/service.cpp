@@ -366,9 +366,23 @@ struct Service::Impl {
     return *p;
   }
 
+  static constexpr const char* kStudyRoute = R"(/api/v1/studies/([0-9a-f]{16}))";
+
   void routes() {
     http.set_exception_handler([](const httplib::Request&, httplib::Response& res,
                                   std::exception_ptr ep) { send_problem_for(res, ep); });
+    const std::string study = kStudyRoute;
+    operations_routes();
+    study_routes(study);
+    data_routes(study);
+    linked_view_routes(study);
+    annotation_routes(study);
+    tile_routes(study);
+    pacs_routes(study);
+  }
+
+  // /healthz, /readyz, /metrics: for load balancers and Prometheus, without a token.
+  void operations_routes() {
     http.Get("/healthz", [](const httplib::Request&, httplib::Response& res) {
       res.set_content("ok\n", "text/plain");
     });
@@ -387,6 +401,10 @@ struct Service::Impl {
                               {"colonflat_studies_closed_total", double(studies_closed)}}),
           "text/plain; version=0.0.4");
     });
+  }
+
+  // Studies: list, create (upload, import, PACS), state, events, cancel, delete.
+  void study_routes(const std::string& study) {
     http.Get("/api/v1/studies", [this](const httplib::Request&, httplib::Response& res) {
       json list = json::array();
       for (const auto& r : store.list()) list.push_back(record(r));
@@ -395,7 +413,6 @@ struct Service::Impl {
     http.Post("/api/v1/studies", [this](const httplib::Request& req, httplib::Response& res) {
       create_study(req, res);
     });
-    const std::string study = R"(/api/v1/studies/([0-9a-f]{16}))";
     http.Get(study, [this](const httplib::Request& req, httplib::Response& res) {
       const auto r = store.get(req.matches[1]);
       if (!r) throw NotFound("no study '" + std::string(req.matches[1]) + "'");
@@ -420,6 +437,10 @@ struct Service::Impl {
     });
     http.Get(study + "/events",
              [this](const httplib::Request& req, httplib::Response& res) { events(req, res); });
+  }
+
+  // The study's own files and derived data.
+  void data_routes(const std::string& study) {
     http.Get(study + "/study", [this](const httplib::Request& req, httplib::Response& res) {
       send_file(req, res, "study.json", "application/json");
     });
@@ -435,23 +456,6 @@ struct Service::Impl {
           req, res,
           kind == "surface" ? "surface.ply" : "flat-" + std::to_string(segment(*s).id) + ".ply",
           "application/octet-stream");
-    });
-    http.Get(study + "/map", [this](const httplib::Request& req, httplib::Response& res) {
-      const auto s = opened(req.matches[1]);
-      const render::WallPoint p = point_at_uv(*s, req);
-      json j = wall_point_json(p);
-      j["point_lps"] = j["position_lps"];
-      j["arclength_mm"] = p.camera_s_mm;
-      send_json(res, j);
-    });
-    http.Get(study + "/locate", [this](const httplib::Request& req, httplib::Response& res) {
-      const auto s = opened(req.matches[1]);
-      const render::WallPoint p = segment(*s).locator->nearest(
-          {number_param(req, "x"), number_param(req, "y"), number_param(req, "z")});
-      json j = wall_point_json(p);
-      j["u"] = p.uv.x();
-      j["v"] = p.uv.y();
-      send_json(res, j);
     });
     http.Get(study + "/ruler", [this](const httplib::Request& req, httplib::Response& res) {
       const auto s = opened(req.matches[1]);
@@ -470,6 +474,27 @@ struct Service::Impl {
                       {"v_mm", v},
                       {"arclength_mm", arclength},
                       {"wall_mm_per_flat_mm", scale}});
+    });
+  }
+
+  // The views linked to a point (u, v) of the flattened image, and the way back from 3D.
+  void linked_view_routes(const std::string& study) {
+    http.Get(study + "/map", [this](const httplib::Request& req, httplib::Response& res) {
+      const auto s = opened(req.matches[1]);
+      const render::WallPoint p = point_at_uv(*s, req);
+      json j = wall_point_json(p);
+      j["point_lps"] = j["position_lps"];
+      j["arclength_mm"] = p.camera_s_mm;
+      send_json(res, j);
+    });
+    http.Get(study + "/locate", [this](const httplib::Request& req, httplib::Response& res) {
+      const auto s = opened(req.matches[1]);
+      const render::WallPoint p = segment(*s).locator->nearest(
+          {number_param(req, "x"), number_param(req, "y"), number_param(req, "z")});
+      json j = wall_point_json(p);
+      j["u"] = p.uv.x();
+      j["v"] = p.uv.y();
+      send_json(res, j);
     });
     http.Get(study + "/view3d", [this](const httplib::Request& req, httplib::Response& res) {
       const auto s = opened(req.matches[1]);
@@ -502,13 +527,10 @@ struct Service::Impl {
       send_image(res, render::render_overview(seg.scene->mesh.positions, seg.scene->mesh.faces, r),
                  render::ImageFormat::kPng);
     });
-    annotation_routes(study);
-    http.Post(study + "/export", [this](const httplib::Request& req, httplib::Response& res) {
-      export_study(req, res);
-    });
-    http.Get(
-        R"(/api/v1/dicomweb/([A-Za-z0-9_.-]{1,64})/series)",
-        [this](const httplib::Request& req, httplib::Response& res) { search_pacs(req, res); });
+  }
+
+  // IIIF Image API 3.0 and the XYZ pyramid: the same tiles, the same cache.
+  void tile_routes(const std::string& study) {
     const std::string iiif = R"(/iiif/3/([0-9a-f]{16}))";
     http.Get(study + R"(/tiles/(\d+)/(\d+)/(\d+)\.(png|jpg|webp))",
              [this](const httplib::Request& req, httplib::Response& res) { xyz_tile(req, res); });
@@ -517,8 +539,7 @@ struct Service::Impl {
     });
     http.Get(iiif + "/info.json", [this](const httplib::Request& req, httplib::Response& res) {
       const auto s = opened(req.matches[1]);
-      const std::string base =
-          "http://" + req.get_header_value("Host") + "/iiif/3/" + std::string(req.matches[1]);
+      const std::string base = public_origin(req) + "/iiif/3/" + std::string(req.matches[1]);
       res.set_content(info_json(base, s->full.width, s->full.height, IiifLimits{},
                                 render::flat_tile_qualities())
                           .dump(),
@@ -526,6 +547,22 @@ struct Service::Impl {
     });
     http.Get(iiif + R"(/([^/]+)/([^/]+)/([^/]+)/([^/]+))",
              [this](const httplib::Request& req, httplib::Response& res) { iiif_image(req, res); });
+  }
+
+  void pacs_routes(const std::string& study) {
+    http.Post(study + "/export", [this](const httplib::Request& req, httplib::Response& res) {
+      export_study(req, res);
+    });
+    http.Get(
+        R"(/api/v1/dicomweb/([A-Za-z0-9_.-]{1,64})/series)",
+        [this](const httplib::Request& req, httplib::Response& res) { search_pacs(req, res); });
+  }
+
+  // The scheme and host a client reached us by (a TLS proxy says so in X-Forwarded-Proto).
+  std::string public_origin(const httplib::Request& req) const {
+    std::string scheme = req.get_header_value("X-Forwarded-Proto");
+    if (scheme != "https" && scheme != "http") scheme = config.tls_cert.empty() ? "http" : "https";
+    return scheme + "://" + req.get_header_value("Host");
   }
 
   // A finding at (u, v): its wall point is looked up (the body's own point is never trusted), and

@@ -114,6 +114,12 @@ TEST_F(Service, InfoJsonDescribesAnImageService3AtFullResolution) {
   EXPECT_GT(info["width"].get<int>(), 100);
   EXPECT_EQ(info["tiles"][0]["width"], 256);
   EXPECT_NE(info["id"].get<std::string>().find(*id_), std::string::npos);
+  EXPECT_EQ(info["id"].get<std::string>().rfind("http://127.0.0.1:", 0), 0u) << info["id"];
+  // Behind a TLS proxy the id must be the https URL the client used.
+  auto proxied = server_->client().Get(iiif("info.json"), {{"X-Forwarded-Proto", "https"},
+                                                           {"Host", "colon.example.org"}});
+  ASSERT_TRUE(proxied);
+  EXPECT_EQ(body_json(proxied)["id"], "https://colon.example.org/iiif/3/" + *id_);
 }
 
 TEST_F(Service, TilesDecodeAtTheirSizeAtSeveralLevelsAndFormats) {
