@@ -44,11 +44,14 @@ struct ShadingOptions {
 
   // First-hit search of the flattened view along the ray from the camera c(s) through the mesh
   // point p. It never marches from the camera: a fold in front of p must not hide the wall at p.
-  float search_back_mm = 2;      ///< start this far in front of p (towards the camera)
-  float search_forward_mm = 3;   ///< and give up this far beyond p
+  // The mesh point lies within about a voxel of the wall, and every 0.5 mm of search costs each
+  // pixel a CT sample: starting 1 mm in front (not 2) and 2 bisections (not 4) made llvmpipe's
+  // tiles ~1.5× faster with the same picture (docs/BENCHMARKS.md).
+  float search_back_mm = 1;      ///< start this far in front of p (towards the camera)
+  float search_forward_mm = 4;   ///< and give up this far beyond p
   float search_back_max_mm = 8;  ///< a start inside tissue backs up at most this far to find air
   float search_step_mm = 0.5f;   ///< march step; the crossing is then refined by bisection
-  int bisection_steps = 4;       ///< then a final linear interpolation of HU
+  int bisection_steps = 2;       ///< to 0.125 mm, then a final linear interpolation of HU
 
   /// Central-difference step of the CT gradient (the normal), mm; 0: the smallest voxel spacing.
   float gradient_step_mm = 0;

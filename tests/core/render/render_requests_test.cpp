@@ -109,7 +109,8 @@ TEST(RenderRequest, RejectsBadFlatRequests) {
   check([](FlatRequest& r) { r.shading.wall_threshold_hu = std::nanf(""); }, "wall_threshold_hu");
   check([](FlatRequest& r) { r.shading.biopsy_samples = 0; }, "biopsy_samples");
   check([](FlatRequest& r) { r.shading.tissue_rgb[1] = 2; }, "tissue colour");
-  check([](FlatRequest& r) { r.shading.search_back_max_mm = 1; }, "search_back_max_mm");
+  check([](FlatRequest& r) { r.shading.search_back_max_mm = r.shading.search_back_mm / 2; },
+        "search_back_max_mm");
 }
 
 TEST(RenderRequest, RejectsBadEndoluminalRequests) {
