@@ -21,6 +21,6 @@ port=${COLONFLAT_DEMO_PORT:-8080}
 ./build/colonflat serve --data "$(dirname "$study")/data" --port "$port" \
   --import-root "$(dirname "$study")" --no-access-log &
 server=$!
-trap 'kill "$server" 2>/dev/null; wait "$server" 2>/dev/null' EXIT
+trap 'kill "$server" 2>/dev/null || true; wait "$server" 2>/dev/null || true' EXIT
 node scripts/demo_study.mjs "http://127.0.0.1:$port" "$(basename "$study")/ct.nii.gz"
 wait "$server"
