@@ -45,8 +45,9 @@ struct ShadingOptions {
   // First-hit search of the flattened view along the ray from the camera c(s) through the mesh
   // point p. It never marches from the camera: a fold in front of p must not hide the wall at p.
   // The mesh point lies within about a voxel of the wall, and every 0.5 mm of search costs each
-  // pixel a CT sample: starting 1 mm in front (not 2) and 2 bisections (not 4) made llvmpipe's
-  // tiles ~1.5× faster with the same picture (docs/BENCHMARKS.md).
+  // pixel a CT sample: starting 1 mm in front (not 2) and 2 bisections (not 4) made the full
+  // image on llvmpipe 1.3× faster with the same picture (57.9 dB against the old; see
+  // docs/BENCHMARKS.md). 256² tiles did not get faster: their time is llvmpipe's serial setup.
   float search_back_mm = 1;      ///< start this far in front of p (towards the camera)
   float search_forward_mm = 4;   ///< and give up this far beyond p
   float search_back_max_mm = 8;  ///< a start inside tissue backs up at most this far to find air
