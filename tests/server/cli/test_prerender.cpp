@@ -184,13 +184,17 @@ TEST(Prerender, ResumingRewritesExactlyTheMissingTiles) {
 TEST(Prerender, ACrashLeavesOnlyCompleteTilesAndNoDescriptor) {
   TempDir dir;
   const fs::path out = dir / "iiif", study = testing::small_study_dir();
-  const std::string command = "timeout -s KILL 4 '" + std::string(COLONFLAT_CLI) + "' prerender '" +
-                              study.string() + "' --out '" + out.string() +
-                              "' --format iiif --max-level 5 --backend cpu > /dev/null 2>&1";
-  const int status = std::system(command.c_str());
-  if (WIFEXITED(status) && WEXITSTATUS(status) == 0)
-    GTEST_SKIP() << "the run finished within the 4 s before the kill";
-  if (!fs::exists(out)) GTEST_SKIP() << "killed while still opening the study";
+  // Killed once a few tiles are on disk, whatever the machine's speed (a timed kill could land
+  // before the first tile or after the last).
+  const std::string command =
+      "'" + std::string(COLONFLAT_CLI) + "' prerender '" + study.string() + "' --out '" +
+      out.string() + "' --format iiif --max-level 5 --backend cpu > /dev/null 2>&1 & pid=$!; " +
+      "while kill -0 $pid 2>/dev/null && [ \"$(find '" + out.string() +
+      "' -name '*.jpg' 2>/dev/null | wc -l)\" -lt 8 ]; do sleep 0.02; done; " +
+      "kill -KILL $pid 2>/dev/null && wait $pid; exit 0";
+  ASSERT_EQ(std::system(command.c_str()), 0);
+  ASSERT_TRUE(fs::exists(out));
+  if (fs::exists(out / "info.json")) GTEST_SKIP() << "the run finished before the kill";
   EXPECT_FALSE(fs::exists(out / "info.json"));
   for (const auto& [path, time] : tile_files(out)) {
     if (path.find(".tmp-") != std::string::npos) continue;  // the interrupted write's
