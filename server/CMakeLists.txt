@@ -5,7 +5,7 @@ list(REMOVE_ITEM APP_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
 add_library(colonflat_app STATIC ${APP_SOURCES})
 target_include_directories(colonflat_app PUBLIC ${PROJECT_SOURCE_DIR})
 # Debian's cpp-httplib is a compiled library: its pkg-config flags must be used as they are, or
-# our view of its classes differs from the library's (see ../shared/REFERENCE.md).
+# our view of its classes differs from the library's (its headers switch members on macros).
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)

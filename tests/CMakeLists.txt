@@ -13,7 +13,7 @@ function(colonflat_test_binary name dir label)
   target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE
-    COLONFLAT_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
+    COLONFLAT_GCA_DATA="${PROJECT_SOURCE_DIR}/tests/data/gca"
     COLONFLAT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     COLONFLAT_CLI="$<TARGET_FILE:colonflat>"
     COLONFLAT_TEST_DATA_DIR="${CMAKE_BINARY_DIR}/test-data")

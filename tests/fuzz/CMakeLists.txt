@@ -35,6 +35,6 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
   add_executable(fuzz_seeds fuzz_seeds.cpp)
   target_link_libraries(fuzz_seeds PRIVATE colonflat_io colonflat_surface ${COLONFLAT_FUZZ_STUDY})
   target_compile_definitions(fuzz_seeds PRIVATE
-    COLONFLAT_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
+    COLONFLAT_GCA_DATA="${PROJECT_SOURCE_DIR}/tests/data/gca")
   target_link_options(fuzz_seeds PRIVATE -fsanitize=address,undefined)
 endif()

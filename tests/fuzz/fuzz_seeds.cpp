@@ -2,7 +2,7 @@
 //   fuzz_seeds nifti DIR       a few .nii and .nii.gz files
 //   fuzz_seeds metaimage DIR   .mha (plain, compressed) and a .mhd header naming data.raw
 //   fuzz_seeds vtk DIR         ASCII and binary POLYDATA (4.x cells, 5.x OFFSETS, strips) and a
-//                              copy of a Gut Cell Atlas tube from shared/data/gca
+//                              copy of a Gut Cell Atlas tube from tests/data/gca
 //   fuzz_seeds ply DIR         write_ply's binary layout and an ASCII PLY with extra elements
 //   fuzz_seeds flat_mesh DIR   write_flat_mesh's flat-<id>.ply layout
 #include <array>
@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -125,11 +126,12 @@ void write_vtk_seeds(const fs::path& dir) {
   write_text(dir / "tetra_binary.vtk", binary);
   // A real surface: a small Gut Cell Atlas tube (56 KiB, under -max_len).
   const fs::path gca =
-      fs::path(COLONFLAT_SHARED_DATA) / "gca" / "edin00020-hepatic-flexure-small-tube.vtk";
-  if (fs::exists(gca))
-    fs::copy_file(gca, dir / "gca-small-tube.vtk", fs::copy_options::overwrite_existing);
-  else
-    std::fprintf(stderr, "fuzz_seeds: %s is missing; VTK seeds without it\n", gca.c_str());
+      fs::path(COLONFLAT_GCA_DATA) / "edin00020-hepatic-flexure-small-tube.vtk";
+  if (!fs::exists(gca)) {
+    std::fprintf(stderr, "fuzz_seeds: %s is missing (tests/data/gca)\n", gca.c_str());
+    std::exit(3);
+  }
+  fs::copy_file(gca, dir / "gca-small-tube.vtk", fs::copy_options::overwrite_existing);
 }
 
 void write_ply_seeds(const fs::path& dir) {

@@ -236,8 +236,8 @@ class RealTube : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(RealTube, FlattensWithoutFlips) {
   const std::filesystem::path path =
-      std::filesystem::path(COLONFLAT_SHARED_DATA) / "gca" / GetParam();
-  if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " is not there";
+      std::filesystem::path(COLONFLAT_GCA_DATA) / GetParam();
+  ASSERT_TRUE(std::filesystem::exists(path)) << path << " is missing (tests/data/gca)";
   const SurfaceMesh mesh = read_mesh(path);
   const auto loops = testing::boundary_loops(mesh);
   ASSERT_EQ(loops.size(), 2u);

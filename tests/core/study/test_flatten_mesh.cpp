@@ -16,7 +16,7 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-fs::path gca(const std::string& name) { return fs::path(COLONFLAT_SHARED_DATA) / "gca" / name; }
+fs::path gca(const std::string& name) { return fs::path(COLONFLAT_GCA_DATA) / name; }
 
 json read_json(const fs::path& p) {
   std::ifstream in(p);

@@ -474,8 +474,8 @@ TEST(ReadMesh, GarbageInOpenMeshFormatsIsInvalid) {
 
 TEST(ReadMesh, RealGutCellAtlasTube) {
   const fs::path path =
-      fs::path(COLONFLAT_SHARED_DATA) / "gca" / "edin00020-hepatic-flexure-small-tube.vtk";
-  if (!fs::exists(path)) GTEST_SKIP() << path << " is missing";
+      fs::path(COLONFLAT_GCA_DATA) / "edin00020-hepatic-flexure-small-tube.vtk";
+  ASSERT_TRUE(fs::exists(path)) << path << " is missing (tests/data/gca)";
   const SurfaceMesh mesh = read_mesh(path);
   EXPECT_EQ(mesh.n_vertices(), 1151u);
   EXPECT_EQ(mesh.n_faces(), 2071u);

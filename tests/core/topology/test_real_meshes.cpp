@@ -13,7 +13,7 @@ namespace {
 using namespace colonflat::testing;
 namespace fs = std::filesystem;
 
-fs::path gca(const std::string& name) { return fs::path(COLONFLAT_SHARED_DATA) / "gca" / name; }
+fs::path gca(const std::string& name) { return fs::path(COLONFLAT_GCA_DATA) / name; }
 
 std::vector<SurfaceMesh::HalfedgeHandle> one_halfedge_per_boundary(const SurfaceMesh& mesh) {
   std::vector<char> seen(mesh.n_halfedges(), 0);
@@ -39,7 +39,7 @@ double boundary_length(const SurfaceMesh& mesh, SurfaceMesh::HalfedgeHandle star
 
 TEST(RealMeshes, Genus3RectumSigmoidLosesItsHandlesTheShortWay) {
   const fs::path path = gca("edin00020-rectum-sigmoid-genus3.vtk");
-  if (!fs::exists(path)) GTEST_SKIP() << path << " is missing";
+  ASSERT_TRUE(fs::exists(path)) << path << " is missing (tests/data/gca)";
   SurfaceMesh mesh = read_mesh(path);
   EXPECT_EQ(genus(mesh), 3);
   // The product's meshes are closed (the surface stage closes the lumen), so remove_handles
@@ -71,7 +71,7 @@ TEST(RealMeshes, TubesReadWithTheTopologyTheReadmeStates) {
        {"edin00020-descending-tube.vtk", "edin00020-hepatic-flexure-small-tube.vtk",
         "edin00060-transverse-tube.vtk"}) {
     const fs::path path = gca(name);
-    if (!fs::exists(path)) GTEST_SKIP() << path << " is missing";
+    ASSERT_TRUE(fs::exists(path)) << path << " is missing (tests/data/gca)";
     const SurfaceMesh mesh = read_mesh(path);
     const Topology t = topology_of(mesh);
     EXPECT_EQ(t.euler, 0) << name;

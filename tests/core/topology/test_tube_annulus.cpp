@@ -129,7 +129,7 @@ TEST(TubeAnnulus, StrayPiecesAndSmallHolesAreRepairedWithWarnings) {
 }
 
 TEST(TubeAnnulus, RealRectumSigmoidWithHandlesAndAClosedEnd) {
-  SurfaceMesh mesh = read_mesh(std::filesystem::path(COLONFLAT_SHARED_DATA) / "gca" /
+  SurfaceMesh mesh = read_mesh(std::filesystem::path(COLONFLAT_GCA_DATA) /
                                "edin00020-rectum-sigmoid-genus3.vtk");
   const TubeAnnulus a = make_tube_annulus(mesh);
   EXPECT_EQ(a.genus_before, 3);

@@ -104,7 +104,7 @@ TEST(Cli, FlattenWritesTheStudyWithItsMapAndSaysHowGoodItIs) {
 TEST(Cli, FlattenMeshFlattensARealColonSurface) {
   TempDir dir;
   const fs::path mesh =
-      fs::path(COLONFLAT_SHARED_DATA) / "gca" / "edin00020-hepatic-flexure-small-tube.vtk";
+      fs::path(COLONFLAT_GCA_DATA) / "edin00020-hepatic-flexure-small-tube.vtk";
   const auto r = run_colonflat("flatten-mesh '" + mesh.string() + "' --out '" +
                                (dir / "study").string() + "' --cut 0,1,0");
   ASSERT_EQ(r.exit_code, 0) << r.output;
