@@ -1,7 +1,9 @@
 // Times the render stage on a study of clinical scale and prints a table (stage, time, pixels/s):
 // 256×256 flattened tiles (median over tiles at different regions and zooms, with readback and
 // PNG / JPEG encoding), the full flattened image at 16384 px along v, and 512×512 endoluminal
-// views — on the GPU path (EGL; llvmpipe without a GPU) and, for reference, the CPU path.
+// views — on the GPU path (EGL; llvmpipe without a GPU) and, for reference, the CPU path. The
+// tiles and views are timed with the smooth (cubic B-spline) reconstruction, the default, and
+// with the trilinear one beside it in the same run (the renderer before issue 13), as a ratio.
 //
 // The scene: the phantom's CT (512×512×460 for "clinical") with a flat mesh built around its
 // true centerline — a tube at the local lumen radius, u = W·θ/2π around (θ in a rotation-
@@ -134,8 +136,9 @@ std::shared_ptr<render::RenderScene> tube_scene(const phantom::Phantom& p, doubl
 }
 
 // Deterministic 256×256 tiles over the rectangle at zooms from the whole width to 8 mm.
-std::vector<render::FlatRequest> tile_requests(const render::RenderScene& scene, int count,
-                                               render::RenderMode mode) {
+std::vector<render::FlatRequest> tile_requests(
+    const render::RenderScene& scene, int count, render::RenderMode mode,
+    render::Reconstruction recon = render::Reconstruction::kCubicBSpline) {
   std::mt19937 rng(42);
   const double w = scene.mesh.width_mm, h = scene.mesh.height_mm;
   std::vector<render::FlatRequest> out;
@@ -149,9 +152,28 @@ std::vector<render::FlatRequest> tile_requests(const render::RenderScene& scene,
     r.width = r.height = 256;
     r.mode = mode;
     r.shading.overlay = "log_area";
+    r.shading.reconstruction = recon;
     out.push_back(r);
   }
   return out;
+}
+
+// Median render time of `count` tiles of `mode` with each reconstruction, and their ratio.
+void bench_reconstructions(render::Renderer& renderer, const render::RenderScene& scene, int count,
+                           render::RenderMode mode) {
+  Time t[2];
+  for (int k = 0; k < 2; ++k) {
+    const auto recon =
+        k ? render::Reconstruction::kCubicBSpline : render::Reconstruction::kTrilinear;
+    const auto requests = tile_requests(scene, count, mode, recon);
+    (void)renderer.render_flat(requests[0]);
+    std::vector<Time> s;
+    for (const auto& req : requests) s.push_back(timed([&] { (void)renderer.render_flat(req); }));
+    t[k] = median(s);
+    row("flat tile 256² " + render::to_string(mode) + (k ? ", cubic B-spline" : ", trilinear"),
+        t[k], 256.0 * 256.0);
+  }
+  std::printf("|   cubic / trilinear: %.2f× the time |\n", t[1].wall / t[0].wall);
 }
 
 void bench_tiles(render::Renderer& renderer, const render::RenderScene& scene, int count) {
@@ -207,7 +229,9 @@ void bench_full_image(render::Renderer& renderer, const render::RenderScene& sce
   row("  its JPEG q85 encoding", e, double(req.width) * req.height);
 }
 
-std::vector<render::EndoluminalRequest> endo_requests(const render::RenderScene& scene, int count) {
+std::vector<render::EndoluminalRequest> endo_requests(
+    const render::RenderScene& scene, int count,
+    render::Reconstruction recon = render::Reconstruction::kCubicBSpline) {
   std::vector<render::EndoluminalRequest> out;
   const auto& path = scene.camera_path;
   const int n = int(path.rows());
@@ -218,14 +242,16 @@ std::vector<render::EndoluminalRequest> endo_requests(const render::RenderScene&
     r.target_lps = path.row(s + 30).transpose().cast<double>();
     r.fov_deg = 90;
     r.width = r.height = 512;
+    r.shading.reconstruction = recon;
     out.push_back(r);
   }
   return out;
 }
 
 void bench_endoluminal(render::Renderer& renderer, const render::RenderScene& scene, int count,
-                       const std::string& label) {
-  const auto requests = endo_requests(scene, count);
+                       const std::string& label,
+                       render::Reconstruction recon = render::Reconstruction::kCubicBSpline) {
+  const auto requests = endo_requests(scene, count, recon);
   std::vector<Time> s;
   const Time first = timed([&] { (void)renderer.render_endoluminal(requests[0]); });
   row(label + "endoluminal 512², first (skip grid, JIT)", first, 512.0 * 512.0);
@@ -290,6 +316,10 @@ int main(int argc, char** argv) {
   bench_modes(*gpu, *scene, std::max(5, tiles / 3), "");
   bench_full_image(*gpu, *scene);
   bench_endoluminal(*gpu, *scene, 10, "");
+  bench_endoluminal(*gpu, *scene, 10, "trilinear (before): ", render::Reconstruction::kTrilinear);
+  for (const render::RenderMode mode :
+       {render::RenderMode::kEndoluminal, render::RenderMode::kCurvature})
+    bench_reconstructions(*gpu, *scene, std::max(5, tiles / 2), mode);
   if (vtk_view) {
     std::vector<Time> same;
     for (int i = 0; i < 10; ++i)

@@ -8,7 +8,6 @@
 uniform usampler3D u_skip;  // R8UI per block: Chebyshev distance (blocks) to tissue, 0 = tissue
 uniform ivec3 u_skip_dims;
 uniform float u_block;       // voxels per block side
-uniform vec3 u_dims;         // voxels
 uniform mat4 u_lps_to_index;
 uniform vec3 u_eye;          // LPS mm
 uniform vec3 u_forward;      // unit
@@ -24,7 +23,7 @@ uniform vec4 u_background;
 layout(location = 0) out vec4 o_colour;
 layout(location = 1) out float o_depth;  // mm, -1 for no hit
 
-float hu_index(vec3 x) { return hu_tex((x + 0.5) / u_dims); }
+float hu_index(vec3 x) { return hu_tex((x + 0.5) / u_tex_size); }
 
 // [near, far] ray parameters inside the box [lo, hi]; near > far when the ray misses it.
 vec2 ray_box(vec3 x0, vec3 inv_d, vec3 lo, vec3 hi) {
@@ -37,7 +36,7 @@ vec2 ray_box(vec3 x0, vec3 inv_d, vec3 lo, vec3 hi) {
 float march(vec3 x0, vec3 dx) {
   vec3 safe = mix(dx, vec3(1e-20), lessThan(abs(dx), vec3(1e-20)));
   vec3 inv_d = 1.0 / safe;
-  vec2 span = ray_box(x0, inv_d, vec3(-0.5), u_dims - 0.5);
+  vec2 span = ray_box(x0, inv_d, vec3(-0.5), u_tex_size - 0.5);
   float t = max(span.x, 0.0);
   float t_end = min(span.y, u_max_distance);
   float ta = t, fa = 0.0;
@@ -60,7 +59,7 @@ float march(vec3 x0, vec3 dx) {
       fa = f;
       have_air = true;
     } else if (have_air) {
-      return refine_hit((x0 + 0.5) / u_dims, dx / u_dims, ta, fa, t, f);
+      return refine_hit((x0 + 0.5) / u_tex_size, dx / u_tex_size, ta, fa, t, f);
     }
     t += u_step;
   }
@@ -80,7 +79,7 @@ void main() {
     o_depth = -1.0;
     return;
   }
-  vec3 tc = (x0 + dx * t + 0.5) / u_dims;
-  o_colour = vec4(wall_colour(tc, dir, dx / u_dims, 0.0), 1.0);
+  vec3 tc = (x0 + dx * t + 0.5) / u_tex_size;
+  o_colour = vec4(wall_colour(tc, dir, dx / u_tex_size, 0.0), 1.0);
   o_depth = t;
 }

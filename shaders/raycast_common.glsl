@@ -1,5 +1,6 @@
-// Shared by flat_tile.frag.glsl and endoluminal.frag.glsl: CT sampling, the wall's normal and
-// curvature, the first-hit refinement, the transfer functions and the Phong headlight.
+// Shared by flat_tile.frag.glsl and endoluminal.frag.glsl: CT sampling (trilinear), the wall's
+// normal and curvature (from the precomputed smooth gradient), the first-hit refinement, the
+// transfer functions and the Phong headlight.
 // core/render/cpu_raycaster.cpp mirrors every function here under the same name (the CPU
 // reference and fallback, which must agree with this to PSNR >= 35 dB): change both together.
 //
@@ -7,6 +8,7 @@
 
 uniform sampler3D u_volume;   // R16_SNORM = HU / 32767, trilinear, border = air (-1024 HU)
 uniform mat4 u_lps_to_tex;    // LPS mm -> normalised texture coordinates
+uniform vec3 u_tex_size;      // the volume's texels along each texture axis (both textures)
 uniform float u_threshold;    // HU of the air -> wall crossing
 uniform float u_gradient_step;   // mm
 uniform float u_curvature_step;  // mm
@@ -30,20 +32,44 @@ float hu_tex(vec3 tc) { return texture(u_volume, tc).r * kHuScale; }
 // Texture-space offset of a step of h mm along LPS axis a (a column of the linear part).
 vec3 tex_axis(int a, float h) { return mat3(u_lps_to_tex)[a] * h; }
 
-// HU gradient in LPS (HU/mm) by central differences of step h mm along the LPS axes.
+// --- the smooth reconstruction ----------------------------------------------------------------
+// RECONSTRUCTION is defined by the loader: 1 (the default) takes the wall's normal and curvature
+// from u_gradient, the exact gradient of a cubic B-spline through the CT precomputed at every
+// voxel (core/render/gradient_volume.hpp says why); 0 from central differences of
+// the trilinear CT, which print the voxel grid as rings on oblique walls (kept to measure
+// against). One program each, so that neither pays for the other.
+uniform sampler3D u_gradient;  // RGBA8_SNORM: the encoded LPS gradient direction, border = 0
+
+// HU gradient in LPS: its direction (unit at the wall, shorter where the CT is flat) when
+// smooth; HU/mm by central differences of step h mm along the LPS axes when trilinear.
 vec3 gradient(vec3 tc, float h) {
+#if RECONSTRUCTION == 1
+  return texture(u_gradient, tc).xyz;
+#else
   vec3 g;
   for (int a = 0; a < 3; ++a) {
     vec3 o = tex_axis(a, h);
     g[a] = hu_tex(tc + o) - hu_tex(tc - o);
   }
   return g / (2.0 * h);
+#endif
 }
 
-// Mean curvature (1/mm) of the iso-surface through tc from the gradient g and Hessian H:
-// -(|g|^2 tr H - g^T H g) / (2 |g|^3). Positive where the wall bulges into the lumen (HU grows
-// into the wall), e.g. +1/r on a polyp of radius r, -1/(2R) inside a tube of radius R.
+// Mean curvature (1/mm) of the iso-surface through tc: -div(g / |g|) / 2. Positive where the
+// wall bulges into the lumen (HU grows into the wall), e.g. +1/r on a polyp of radius r,
+// -1/(2R) inside a tube of radius R. Smooth: central differences of step h mm of the
+// precomputed directions; trilinear: from the gradient g and Hessian H of the CT,
+// -(|g|^2 tr H - g^T H g) / (2 |g|^3).
 float mean_curvature(vec3 tc, float h) {
+#if RECONSTRUCTION == 1
+  float div = 0.0;
+  for (int a = 0; a < 3; ++a) {
+    vec3 o = tex_axis(a, h);
+    vec3 np = gradient(tc + o, h), nm = gradient(tc - o, h);
+    div += np[a] / max(length(np), 1e-4) - nm[a] / max(length(nm), 1e-4);
+  }
+  return -div / (4.0 * h);
+#else
   float f0 = hu_tex(tc);
   vec3 fp, fm;
   for (int a = 0; a < 3; ++a) {
@@ -66,6 +92,7 @@ float mean_curvature(vec3 tc, float h) {
   if (g2 < 1e-6) return 0.0;
   float trace = H[0][0] + H[1][1] + H[2][2];
   return -(g2 * trace - dot(g, H * g)) / (2.0 * g2 * sqrt(g2));
+#endif
 }
 
 // Unit normal facing the camera (against the ray direction dir): minus the HU gradient.
@@ -77,7 +104,9 @@ vec3 wall_normal(vec3 tc, vec3 dir) {
 }
 
 // Refines a bracketed crossing, hu(ta) < threshold <= hu(tb) along tc0 + t * tdir, by
-// bisection and a final linear interpolation of HU.
+// bisection and a final linear interpolation of HU. (The hit stays on the trilinear surface, at
+// most a few hundredths of a voxel from the B-spline's: refining it there changed no measured
+// shading, and would cost each pixel 16 fetches.)
 float refine_hit(vec3 tc0, vec3 tdir, float ta, float fa, float tb, float fb) {
   for (int i = 0; i < u_bisection_steps; ++i) {
     float tm = 0.5 * (ta + tb);

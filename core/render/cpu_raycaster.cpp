@@ -26,11 +26,17 @@ Vec3 transform_point(const Eigen::Matrix4f& m, const Vec3& p) {
   return m.topLeftCorner<3, 3>() * p + m.topRightCorner<3, 1>();
 }
 
+// The gradient texture when the smooth reconstruction is asked for (the caller computed it).
+const GradientVolume* gradient_of(const PreparedScene& scene, const ShadeUniforms& u) {
+  return u.reconstruction == 1 ? scene.gradient_volume.get() : nullptr;
+}
+
 // raycast_common.glsl
 class CommonShader {
  public:
-  CommonShader(const Volume& ct, const ShadeUniforms& u)
+  CommonShader(const Volume& ct, const GradientVolume* gradient, const ShadeUniforms& u)
       : u_(u),
+        gradient_(gradient ? gradient->texels.data() : nullptr),
         data_(ct.voxels().data()),
         n_{int(ct.dims()[0]), int(ct.dims()[1]), int(ct.dims()[2])},
         axes_(u.lps_to_tex.topLeftCorner<3, 3>()) {}
@@ -63,7 +69,29 @@ class CommonShader {
 
   [[nodiscard]] Vec3 tex_axis(int a, float h) const { return axes_.col(a) * h; }
 
+  [[nodiscard]] bool smooth() const { return u_.reconstruction == 1; }  // RECONSTRUCTION == 1
+
+  // The precomputed gradient texture, filtered as GL filters RGBA8_SNORM with a zero border.
+  [[nodiscard]] Vec3 smooth_gradient(const Vec3& tc) const {
+    const float x = tc.x() * float(n_[0]) - 0.5f, y = tc.y() * float(n_[1]) - 0.5f,
+                z = tc.z() * float(n_[2]) - 0.5f;
+    if (!(x > -1.0f && y > -1.0f && z > -1.0f && x < float(n_[0]) && y < float(n_[1]) &&
+          z < float(n_[2])))
+      return Vec3::Zero();
+    const float fx = std::floor(x), fy = std::floor(y), fz = std::floor(z);
+    const int i = int(fx), j = int(fy), k = int(fz);
+    const float w[3] = {x - fx, y - fy, z - fz};
+    Vec3 sum = Vec3::Zero();
+    for (int c = 0; c < 8; ++c) {
+      const int a = c & 1, b = c >> 1 & 1, d = c >> 2 & 1;
+      const float weight = (a ? w[0] : 1 - w[0]) * (b ? w[1] : 1 - w[1]) * (d ? w[2] : 1 - w[2]);
+      sum += weight * gradient_texel(i + a, j + b, k + d);
+    }
+    return sum;
+  }
+
   [[nodiscard]] Vec3 gradient(const Vec3& tc, float h) const {
+    if (smooth()) return smooth_gradient(tc);
     Vec3 g;
     for (int a = 0; a < 3; ++a) {
       const Vec3 o = tex_axis(a, h);
@@ -73,6 +101,15 @@ class CommonShader {
   }
 
   [[nodiscard]] float mean_curvature(const Vec3& tc, float h) const {
+    if (smooth()) {
+      float div = 0.0f;
+      for (int a = 0; a < 3; ++a) {
+        const Vec3 o = tex_axis(a, h);
+        const Vec3 np = gradient(tc + o, h), nm = gradient(tc - o, h);
+        div += np[a] / std::max(np.norm(), 1e-4f) - nm[a] / std::max(nm.norm(), 1e-4f);
+      }
+      return -div / (4.0f * h);
+    }
     const float f0 = hu_tex(tc);
     Vec3 fp, fm;
     for (int a = 0; a < 3; ++a) {
@@ -179,11 +216,20 @@ class CommonShader {
   const ShadeUniforms& u_;
 
  private:
+  [[nodiscard]] Vec3 gradient_texel(int i, int j, int k) const {
+    if (i < 0 || j < 0 || k < 0 || i >= n_[0] || j >= n_[1] || k >= n_[2]) return Vec3::Zero();
+    const int8_t* t =
+        gradient_ + ((size_t(k) * size_t(n_[1]) + size_t(j)) * size_t(n_[0]) + size_t(i)) * 4;
+    return Vec3(std::max(t[0] / 127.0f, -1.0f), std::max(t[1] / 127.0f, -1.0f),
+                std::max(t[2] / 127.0f, -1.0f));
+  }
+
   [[nodiscard]] float texel(int i, int j, int k) const {
     if (i < 0 || j < 0 || k < 0 || i >= n_[0] || j >= n_[1] || k >= n_[2]) return kBorderHu;
     return data_[(size_t(k) * size_t(n_[1]) + size_t(j)) * size_t(n_[0]) + size_t(i)];
   }
 
+  const int8_t* gradient_;  // GradientVolume texels; null when trilinear
   const int16_t* data_;
   int n_[3];
   Mat3 axes_;  // texture-space offset of +1 mm along each LPS axis
@@ -193,7 +239,9 @@ class CommonShader {
 class FlatShader : public CommonShader {
  public:
   FlatShader(const PreparedScene& scene, const ShadeUniforms& su, const FlatUniforms& fu)
-      : CommonShader(*scene.scene->ct, su), f_(fu), path_(scene.scene->camera_path) {}
+      : CommonShader(*scene.scene->ct, gradient_of(scene, su), su),
+        f_(fu),
+        path_(scene.scene->camera_path) {}
 
   [[nodiscard]] Vec3 camera_at(float s) const {
     const int count = int(path_.rows());
@@ -250,7 +298,7 @@ class EndoShader : public CommonShader {
  public:
   EndoShader(const PreparedScene& scene, const std::vector<uint8_t>& skip, const ShadeUniforms& su,
              const EndoUniforms& eu)
-      : CommonShader(*scene.scene->ct, su),
+      : CommonShader(*scene.scene->ct, gradient_of(scene, su), su),
         e_(eu),
         skip_(skip),
         skip_dims_(scene.blocks.dims),
@@ -374,6 +422,7 @@ bool interpolate(const PreparedScene& ps, const Eigen::VectorXf* scalar, double 
 
 RgbaImage cpu_render_flat(PreparedScene& scene, const FlatRequest& request) {
   const ShadeUniforms su = make_shade_uniforms(scene, request.shading, request.mode);
+  if (su.reconstruction == 1) (void)scene.gradient();
   const FlatUniforms fu = make_flat_uniforms(scene, request);
   const Eigen::VectorXf* scalar = nullptr;
   if (request.mode == RenderMode::kDistortion)
@@ -396,6 +445,7 @@ RgbaImage cpu_render_flat(PreparedScene& scene, const FlatRequest& request) {
 
 EndoluminalImage cpu_render_endoluminal(PreparedScene& scene, const EndoluminalRequest& request) {
   const ShadeUniforms su = make_shade_uniforms(scene, request.shading, request.mode);
+  if (su.reconstruction == 1) (void)scene.gradient();
   const EndoUniforms eu = make_endo_uniforms(request);
   const EndoShader shader(scene, scene.skip_for(su.threshold), su, eu);
   EndoluminalImage out;

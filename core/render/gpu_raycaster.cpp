@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <tuple>
 #include <unordered_map>
 
 #include "core/common/errors.hpp"
@@ -17,7 +18,7 @@ namespace {
 enum class View { kFlat, kEndoluminal };
 
 // Texture units, fixed per sampler.
-constexpr GLint kVolumeUnit = 0, kCameraUnit = 1, kSkipUnit = 2;
+constexpr GLint kVolumeUnit = 0, kCameraUnit = 1, kSkipUnit = 2, kGradientUnit = 3;
 constexpr float kHuScale = 32767.0f;  // R16_SNORM: HU = texel · 32767
 
 struct Program {
@@ -59,9 +60,10 @@ struct GpuRayCaster::Impl {
   std::filesystem::path shader_dir;
   int chunk_px = 2048;
   std::string device;
-  std::map<std::pair<View, RenderMode>, Program> programs;
+  // One program per view, mode and reconstruction (each a #define: no branch pays for another).
+  std::map<std::tuple<View, RenderMode, Reconstruction>, Program> programs;
 
-  GLuint volume_tex = 0, skip_tex = 0, camera_buffer = 0, camera_tex = 0;
+  GLuint volume_tex = 0, skip_tex = 0, camera_buffer = 0, camera_tex = 0, gradient_tex = 0;
   GLuint vertex_buffer = 0, index_buffer = 0, flat_vao = 0, empty_vao = 0;
   std::map<std::string, GLuint> scalar_buffers;
   GLuint fbo = 0, colour_rb = 0, depth_rb = 0;
@@ -79,8 +81,9 @@ struct GpuRayCaster::Impl {
              context.platform();
     chunk_px = std::min(max_chunk, std::min(get_int(GL_MAX_RENDERBUFFER_SIZE), max_viewport()));
     create_objects();
-    program(View::kFlat, RenderMode::kEndoluminal);
-    program(View::kEndoluminal, RenderMode::kEndoluminal);
+    // The default programs compile now (a shader error shows at start-up, not on a request).
+    program(View::kFlat, RenderMode::kEndoluminal, Reconstruction::kCubicBSpline);
+    program(View::kEndoluminal, RenderMode::kEndoluminal, Reconstruction::kCubicBSpline);
     check("initialisation");
   }
 
@@ -89,8 +92,8 @@ struct GpuRayCaster::Impl {
       ScopedCurrent current(context);
       for (auto& [key, p] : programs) gl.glDeleteProgram(p.id);
       for (auto& [name, b] : scalar_buffers) gl.glDeleteBuffers(1, &b);
-      const GLuint textures[] = {volume_tex, skip_tex, camera_tex};
-      gl.glDeleteTextures(3, textures);
+      const GLuint textures[] = {volume_tex, skip_tex, camera_tex, gradient_tex};
+      gl.glDeleteTextures(4, textures);
       const GLuint buffers[] = {camera_buffer, vertex_buffer, index_buffer};
       gl.glDeleteBuffers(3, buffers);
       const GLuint vaos[] = {flat_vao, empty_vao};
@@ -134,9 +137,9 @@ struct GpuRayCaster::Impl {
   }
 
   void create_objects() {
-    GLuint t[3], b[3], v[2];
-    gl.glGenTextures(3, t);
-    volume_tex = t[0], skip_tex = t[1], camera_tex = t[2];
+    GLuint t[4], b[3], v[2];
+    gl.glGenTextures(4, t);
+    volume_tex = t[0], skip_tex = t[1], camera_tex = t[2], gradient_tex = t[3];
     gl.glGenBuffers(3, b);
     camera_buffer = b[0], vertex_buffer = b[1], index_buffer = b[2];
     gl.glGenVertexArrays(2, v);
@@ -149,8 +152,11 @@ struct GpuRayCaster::Impl {
 
   // --- programs -----------------------------------------------------------------------------
 
-  GLuint compile(GLenum stage, const std::string& name, RenderMode mode) {
-    const ShaderSource src = load_shader(shader_dir, name, {"MODE " + std::to_string(int(mode))});
+  GLuint compile(GLenum stage, const std::string& name, RenderMode mode, Reconstruction recon) {
+    const int smooth = recon == Reconstruction::kCubicBSpline ? 1 : 0;
+    const ShaderSource src = load_shader(
+        shader_dir, name,
+        {"MODE " + std::to_string(int(mode)), "RECONSTRUCTION " + std::to_string(smooth)});
     const GLuint s = gl.glCreateShader(stage);
     const char* text = src.text.c_str();
     gl.glShaderSource(s, 1, &text, nullptr);
@@ -169,14 +175,14 @@ struct GpuRayCaster::Impl {
                 "): " + log.substr(0, size_t(n)));
   }
 
-  Program& program(View view, RenderMode mode) {
-    const auto key = std::make_pair(view, mode);
+  Program& program(View view, RenderMode mode, Reconstruction recon) {
+    const auto key = std::make_tuple(view, mode, recon);
     if (auto it = programs.find(key); it != programs.end()) return it->second;
     const bool flat = view == View::kFlat;
-    const GLuint vs =
-        compile(GL_VERTEX_SHADER, flat ? "flat_tile.vert.glsl" : "fullscreen.vert.glsl", mode);
-    const GLuint fs =
-        compile(GL_FRAGMENT_SHADER, flat ? "flat_tile.frag.glsl" : "endoluminal.frag.glsl", mode);
+    const GLuint vs = compile(GL_VERTEX_SHADER,
+                              flat ? "flat_tile.vert.glsl" : "fullscreen.vert.glsl", mode, recon);
+    const GLuint fs = compile(GL_FRAGMENT_SHADER,
+                              flat ? "flat_tile.frag.glsl" : "endoluminal.frag.glsl", mode, recon);
     Program p;
     p.id = gl.glCreateProgram();
     gl.glAttachShader(p.id, vs);
@@ -223,7 +229,9 @@ struct GpuRayCaster::Impl {
 
   void set_shading(Program& p, const ShadeUniforms& u) {
     set(p, "u_volume", kVolumeUnit);
+    set(p, "u_gradient", kGradientUnit);
     set(p, "u_lps_to_tex", u.lps_to_tex);
+    set(p, "u_tex_size", u.tex_size);
     set(p, "u_threshold", u.threshold);
     set(p, "u_gradient_step", u.gradient_step);
     set(p, "u_curvature_step", u.curvature_step);
@@ -263,6 +271,21 @@ struct GpuRayCaster::Impl {
     const float border[4] = {air, air, air, air};
     gl.glTexParameterfv(GL_TEXTURE_3D, GL_TEXTURE_BORDER_COLOR, border);
     check("the CT upload");
+  }
+
+  void upload_gradient(const GradientVolume& g) {
+    gl.glActiveTexture(GL_TEXTURE0 + kGradientUnit);
+    gl.glBindTexture(GL_TEXTURE_3D, gradient_tex);
+    gl.glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    gl.glTexImage3D(GL_TEXTURE_3D, 0, GL_RGBA8_SNORM, g.dims.x(), g.dims.y(), g.dims.z(), 0,
+                    GL_RGBA, GL_BYTE, g.texels.data());
+    gl.glTexParameteri(GL_TEXTURE_3D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+    gl.glTexParameteri(GL_TEXTURE_3D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    for (const GLenum wrap : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R})
+      gl.glTexParameteri(GL_TEXTURE_3D, wrap, GL_CLAMP_TO_BORDER);
+    const float none[4] = {0, 0, 0, 0};  // no gradient outside the CT (the CPU reference's too)
+    gl.glTexParameterfv(GL_TEXTURE_3D, GL_TEXTURE_BORDER_COLOR, none);
+    check("the gradient upload");
   }
 
   void upload_camera_path(const Points3f& path) {
@@ -398,7 +421,7 @@ struct GpuRayCaster::Impl {
   }
 
   RgbaImage render_flat(PreparedScene& scene, const FlatRequest& r) {
-    Program& p = program(View::kFlat, r.mode);
+    Program& p = program(View::kFlat, r.mode, r.shading.reconstruction);
     gl.glUseProgram(p.id);
     const ShadeUniforms su = make_shade_uniforms(scene, r.shading, r.mode);
     const FlatUniforms fu = make_flat_uniforms(scene, r);
@@ -424,7 +447,7 @@ struct GpuRayCaster::Impl {
   }
 
   EndoluminalImage render_endoluminal(PreparedScene& scene, const EndoluminalRequest& r) {
-    Program& p = program(View::kEndoluminal, r.mode);
+    Program& p = program(View::kEndoluminal, r.mode, r.shading.reconstruction);
     const ShadeUniforms su = make_shade_uniforms(scene, r.shading, r.mode);
     upload_skip(scene, su.threshold);
     const EndoUniforms eu = make_endo_uniforms(r);
@@ -433,7 +456,6 @@ struct GpuRayCaster::Impl {
     set(p, "u_skip", kSkipUnit);
     set(p, "u_skip_dims", scene.blocks.dims);
     set(p, "u_block", float(scene.blocks.block));
-    set(p, "u_dims", scene.frame.dims);
     set(p, "u_lps_to_index", scene.frame.lps_to_index);
     set(p, "u_eye", eu.eye);
     set(p, "u_forward", eu.forward);
@@ -473,10 +495,12 @@ GpuRayCaster::GpuRayCaster(const std::filesystem::path& shader_dir, int max_chun
 
 GpuRayCaster::~GpuRayCaster() = default;
 
-void GpuRayCaster::upload(const PreparedScene& scene) {
+void GpuRayCaster::upload(PreparedScene& scene) {
   ScopedCurrent current(impl_->context);
   impl_->skip_valid = false;
   impl_->upload_volume(*scene.scene->ct);
+  impl_->upload_gradient(scene.gradient());
+  scene.release_gradient();  // the GPU's copy serves every render; a CPU fallback recomputes it
   impl_->upload_camera_path(scene.scene->camera_path);
   impl_->upload_mesh(scene.scene->mesh);
 }

@@ -20,9 +20,10 @@ class GpuRayCaster {
   GpuRayCaster(const GpuRayCaster&) = delete;
   GpuRayCaster& operator=(const GpuRayCaster&) = delete;
 
-  /// Uploads the scene's CT (3D texture), mesh (vertex buffers) and camera path (buffer
-  /// texture), replacing the previous scene's. Throws Error if the GPU cannot hold them.
-  void upload(const PreparedScene& scene);
+  /// Uploads the scene's CT and its smooth gradient (3D textures; the gradient is then released
+  /// from `scene`), mesh (vertex buffers) and camera path (buffer texture), replacing the
+  /// previous scene's. Throws Error if the GPU cannot hold them.
+  void upload(PreparedScene& scene);
   /// The scene must be the one uploaded, the request validated. Throw Error on a GL failure.
   RgbaImage render_flat(PreparedScene& scene, const FlatRequest& request);
   EndoluminalImage render_endoluminal(PreparedScene& scene, const EndoluminalRequest& request);

@@ -37,6 +37,8 @@ ShadeUniforms make_shade_uniforms(const PreparedScene& scene, const ShadingOptio
   ShadeUniforms u;
   u.mode = mode;
   u.lps_to_tex = scene.frame.lps_to_tex;
+  u.tex_size = scene.frame.dims;
+  u.reconstruction = s.reconstruction == Reconstruction::kCubicBSpline ? 1 : 0;
   u.threshold = s.wall_threshold_hu;
   const float voxel = scene.frame.min_spacing_mm;
   u.gradient_step = s.gradient_step_mm > 0 ? s.gradient_step_mm : voxel;

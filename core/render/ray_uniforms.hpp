@@ -14,6 +14,8 @@ namespace colonflat::render::detail {
 struct ShadeUniforms {
   RenderMode mode = RenderMode::kEndoluminal;
   Eigen::Matrix4f lps_to_tex = Eigen::Matrix4f::Identity();
+  Eigen::Vector3f tex_size{1, 1, 1};  ///< the volume's texels along each axis
+  int reconstruction = 1;             ///< Reconstruction: 0 trilinear, 1 cubic B-spline
   float threshold = -500;
   float gradient_step = 1;   ///< mm
   float curvature_step = 2;  ///< mm

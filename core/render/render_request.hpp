@@ -24,6 +24,17 @@ std::string to_string(RenderMode mode);
 /// Inverse of to_string. Throws InvalidInputError for any other name.
 RenderMode parse_render_mode(std::string_view name);
 
+/// How the CT is reconstructed between its voxels where the wall is found and shaded.
+enum class Reconstruction {
+  /// Trilinear, with a central-difference gradient: only C0, so a wall oblique to the voxel
+  /// grid shows the grid as rings ("terraces"). Kept to measure against (and for comparison).
+  kTrilinear,
+  /// Tricubic B-spline (C2): the hit is refined and the normal and curvature taken in it, so a
+  /// smooth wall renders smooth. It approximates rather than interpolates (a blur of about
+  /// half a voxel), which leaves a 6 mm polyp's shading contrast intact (tests/core/study).
+  kCubicBSpline,
+};
+
 /// An 8-bit RGBA image, not premultiplied.
 struct RgbaImage {
   int width = 0;
@@ -41,6 +52,9 @@ struct RgbaImage {
 /// How the wall is found and coloured. The defaults suit CT colonography (0.5–1 mm voxels).
 struct ShadingOptions {
   float wall_threshold_hu = -500;  ///< HU of the air → wall crossing (the first hit)
+  /// The field the hit is refined in and the normal and curvature come from (the march that
+  /// brackets the hit samples trilinearly: it only has to find the crossing).
+  Reconstruction reconstruction = Reconstruction::kCubicBSpline;
 
   // First-hit search of the flattened view along the ray from the camera c(s) through the mesh
   // point p. It never marches from the camera: a fold in front of p must not hide the wall at p.
@@ -54,7 +68,8 @@ struct ShadingOptions {
   float search_step_mm = 0.5f;   ///< march step; the crossing is then refined by bisection
   int bisection_steps = 2;       ///< to 0.125 mm, then a final linear interpolation of HU
 
-  /// Central-difference step of the CT gradient (the normal), mm; 0: the smallest voxel spacing.
+  /// Central-difference step of the trilinear reconstruction's gradient (the normal), mm; 0: the
+  /// smallest voxel spacing. The B-spline's gradient is exact and needs none.
   float gradient_step_mm = 0;
 
   // Phong headlight, the light at the camera:

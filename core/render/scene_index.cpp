@@ -200,6 +200,14 @@ PreparedScene::PreparedScene(std::shared_ptr<const RenderScene> s) : scene(std::
     scalar_ranges[name] = {values.minCoeff(), values.maxCoeff()};
 }
 
+const GradientVolume& PreparedScene::gradient() {
+  if (!gradient_volume)
+    gradient_volume = std::make_unique<GradientVolume>(make_gradient_volume(*scene->ct));
+  return *gradient_volume;
+}
+
+void PreparedScene::release_gradient() { gradient_volume.reset(); }
+
 const std::vector<uint8_t>& PreparedScene::skip_for(float threshold_hu) {
   if (blocks.max.empty()) blocks = compute_block_max(*scene->ct);
   if (skip.empty() || skip_threshold != threshold_hu) {

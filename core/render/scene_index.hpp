@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "core/render/gradient_volume.hpp"
 #include "core/render/render_scene.hpp"
 
 namespace colonflat::render::detail {
@@ -70,6 +71,10 @@ struct PreparedScene {
   /// The skip distances for `threshold_hu`, computed on first use (with the block maxima, which
   /// only the endoluminal view needs) and kept for the last threshold asked for.
   const std::vector<uint8_t>& skip_for(float threshold_hu);
+  /// The smooth reconstruction's gradient texture (gradient_volume.hpp), computed on first use;
+  /// release_gradient() frees it once the GPU holds a copy (the next use computes it again).
+  const GradientVolume& gradient();
+  void release_gradient();
   /// [min, max] of a per-vertex scalar over the mesh. Throws InvalidInputError if unknown.
   [[nodiscard]] std::pair<float, float> scalar_range(const std::string& name) const;
 
@@ -80,6 +85,7 @@ struct PreparedScene {
   std::map<std::string, std::pair<float, float>> scalar_ranges;
   float skip_threshold = 0;
   std::vector<uint8_t> skip;  ///< for skip_threshold; empty until first asked for
+  std::unique_ptr<GradientVolume> gradient_volume;  ///< null until gradient() is first called
 };
 
 }  // namespace colonflat::render::detail

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <iostream>
 #include <optional>
 
 #include "core/common/errors.hpp"
@@ -156,6 +157,69 @@ TEST_F(StudyViews, PolypsStandOutFromTheWallAroundThemInTheFlattenedImage) {
     }
     EXPECT_GT(best, 20.0) << seen;
   }
+}
+
+// Standard deviation of the luma of `image`'s pixels within [from_mm, to_mm) of (u, v).
+double luma_spread(const render::RgbaImage& image, const render::FlatRequest& r,
+                   const Eigen::Vector2d& uv, double from_mm, double to_mm) {
+  double sum = 0, sq = 0;
+  int n = 0;
+  for (int y = 0; y < image.height; ++y)
+    for (int x = 0; x < image.width; ++x) {
+      const Eigen::Vector2d q(r.u0 + (x + 0.5) * (r.u1 - r.u0) / image.width,
+                              r.v0 + (y + 0.5) * (r.v1 - r.v0) / image.height);
+      const double d = (q - uv).norm();
+      if (d < from_mm || d >= to_mm) continue;
+      const uint8_t* p = image.at(x, y);
+      const double l = 0.299 * p[0] + 0.587 * p[1] + 0.114 * p[2];
+      sum += l, sq += l * l, ++n;
+    }
+  return n > 1 ? std::sqrt(std::max(0.0, sq / n - (sum / n) * (sum / n))) : 0.0;
+}
+
+// The smooth (B-spline) reconstruction must not trade lesions for smoothness: the polyps of 6 mm
+// or more keep their shading contrast against the wall around them (as the test above measures
+// it) on average, each at least 85 % of it (the trilinear terraces add contrast of their own),
+// and their contrast-to-wall-texture ratio (contrast over the luma spread of the wall ring
+// around each) does not fall on average.
+TEST_F(StudyViews, SmoothReconstructionKeepsThePolypsVisible) {
+  render::Renderer renderer;
+  renderer.set_scene(seg().scene);
+  const auto& mesh = seg().scene->mesh;
+  double sum_before = 0, sum_after = 0, cnr_before = 0, cnr_after = 0;
+  int counted = 0;
+  for (const auto& p : truth_->polyps) {
+    if (2 * p.radius_mm < 6) continue;
+    SCOPED_TRACE("polyp " + std::to_string(p.id));
+    const auto [centre, radius] = footprint_in_uv(mesh, p, seg().locator->nearest(p.center_lps).uv);
+    Eigen::Vector2d c = centre;
+    c.x() = std::clamp(c.x(), 0.0, mesh.width_mm);
+    double contrast[2], cnr[2];
+    for (int k = 0; k < 2; ++k) {
+      render::FlatRequest r = tile_around(*seg().scene, c, 5 * radius, 200);
+      r.shading.reconstruction =
+          k == 0 ? render::Reconstruction::kTrilinear : render::Reconstruction::kCubicBSpline;
+      const render::RgbaImage image = renderer.render_flat(r);
+      contrast[k] = (mean_rgb(image, r, centre, 0, 0.5 * radius) -
+                     mean_rgb(image, r, centre, 1.5 * radius, 3 * radius))
+                        .norm();
+      cnr[k] = contrast[k] / std::max(1.0, luma_spread(image, r, centre, 1.5 * radius, 3 * radius));
+    }
+    std::cout << "polyp " << p.id << " (" << 2 * p.radius_mm << " mm"
+              << (p.kind == phantom::PolypKind::kFlat ? ", flat" : "") << "): contrast "
+              << contrast[0] << " -> " << contrast[1] << ", contrast/wall texture " << cnr[0]
+              << " -> " << cnr[1] << "\n";
+    EXPECT_GE(contrast[1], 0.85 * contrast[0]);
+    sum_before += contrast[0], sum_after += contrast[1];
+    cnr_before += cnr[0], cnr_after += cnr[1];
+    ++counted;
+  }
+  ASSERT_GT(counted, 3);
+  std::cout << "polyps >= 6 mm: mean contrast " << sum_before / counted << " (trilinear) -> "
+            << sum_after / counted << " (cubic B-spline); mean contrast/wall texture "
+            << cnr_before / counted << " -> " << cnr_after / counted << "\n";
+  EXPECT_GE(sum_after, sum_before);
+  EXPECT_GE(cnr_after, cnr_before);
 }
 
 // How far ahead of the camera a fly-through reader looks for the wall.
