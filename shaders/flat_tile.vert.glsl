@@ -1,5 +1,7 @@
 // Flattened view: draws the mesh in (u, v) space. The requested region [u0, u1] x [v0, v1] fills
-// the viewport, v0 at GL row 0, which glReadPixels returns first: the image's top row.
+// the viewport, v0 at GL row 0, which glReadPixels returns first: the image's top row. A region
+// reaching into the overlap band (u < 0 or u > W) is drawn once per periodic copy of the mesh,
+// the region moved by a whole period for each (gpu_raycaster.cpp, draw_flat_chunk).
 layout(location = 0) in vec2 a_uv;      // mm
 layout(location = 1) in vec3 a_p;       // LPS mm, the wall point
 layout(location = 2) in float a_s;      // mm, camera arc length

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 
+#include "core/render/flat_band.hpp"
 #include "core/render/ray_uniforms.hpp"
 
 namespace colonflat::render::detail {
@@ -384,8 +385,10 @@ RgbaImage cpu_render_flat(PreparedScene& scene, const FlatRequest& request) {
   for (int y = 0; y < request.height; ++y) {
     for (int x = 0; x < request.width; ++x) {
       const Eigen::Vector2d uv = flat_pixel_uv(request, x, y);
+      // The wall is periodic in u: a pixel of the overlap band shows its twin in the rectangle.
+      const double u = flat_wrap_u(uv.x(), scene.scene->mesh.width_mm);
       Fragment frag;
-      if (interpolate(scene, scalar, uv.x(), uv.y(), frag))
+      if (interpolate(scene, scalar, u, uv.y(), frag))
         store(image.at(x, y), shader.pixel(frag.p, frag.s, frag.scalar));
       else
         store(image.at(x, y), su.background);

@@ -22,7 +22,8 @@ FlatImageSize flat_image_size(double width_mm, double height_mm) {
   if (!(width_mm > 0) || !(height_mm > 0) || !std::isfinite(width_mm) || !std::isfinite(height_mm))
     throw InvalidInputError("the flat rectangle " + std::to_string(width_mm) + " x " +
                             std::to_string(height_mm) + " mm has no area");
-  return {std::max<int64_t>(1, std::llround(double(kFlatFullHeight) * width_mm / height_mm)),
+  const double image_mm = width_mm + 2 * flat_band_mm(width_mm);
+  return {std::max<int64_t>(1, std::llround(double(kFlatFullHeight) * image_mm / height_mm)),
           kFlatFullHeight};
 }
 
@@ -43,9 +44,11 @@ FlatRequest flat_tile_request(double width_mm, double height_mm, FlatImageSize f
         std::to_string(full.width) + "x" + std::to_string(full.height) + " image");
   if (out_width < 1 || out_height < 1) throw InvalidInputError("a tile needs at least one pixel");
   FlatRequest f;
-  const double mm_u = width_mm / double(full.width), mm_v = height_mm / double(full.height);
-  f.u0 = double(region.x) * mm_u;
-  f.u1 = std::min(width_mm, double(region.x + region.w) * mm_u);
+  const double band = flat_band_mm(width_mm);
+  const double mm_u = (width_mm + 2 * band) / double(full.width);
+  const double mm_v = height_mm / double(full.height);
+  f.u0 = double(region.x) * mm_u - band;
+  f.u1 = std::min(width_mm + band, double(region.x + region.w) * mm_u - band);
   f.v0 = double(region.y) * mm_v;
   f.v1 = std::min(height_mm, double(region.y + region.h) * mm_v);
   f.width = out_width;

@@ -1,14 +1,18 @@
 #pragma once
 // The flattened colon as one big image and its tiles: the full size in pixels, the grid of
 // 256-pixel tiles at each power-of-two scale, and the render request of any pixel region at any
-// output size. The service's IIIF and XYZ tiles and the prerendered pyramids (tile_pyramid.hpp)
-// all come from here, so a tile rendered by either is the same request, hence the same bytes.
+// output size. The image shows u ∈ [−b, W + b] (columns) × v ∈ [0, H] (rows): the rectangle and
+// the overlap band of flat_band.hpp on either side of the cut, so column x is at
+// u = x · (W + 2b) / width − b. The service's IIIF and XYZ tiles and the prerendered pyramids
+// (tile_pyramid.hpp) all come from here, so a tile rendered by either is the same request, hence
+// the same bytes.
 #include <cstdint>
 #include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
 
+#include "core/render/flat_band.hpp"
 #include "core/render/render_request.hpp"
 
 namespace colonflat::render {
@@ -36,19 +40,23 @@ struct FlatTile {
   int width = 0, height = 0;
 };
 
-/// The full image of a width_mm × height_mm rectangle: kFlatFullHeight rows, and as many
-/// columns as keep the rectangle's aspect ratio (rounded, at least 1). Throws
-/// InvalidInputError unless both sides are positive and finite.
+/// The full image of a width_mm × height_mm rectangle with its overlap band b =
+/// flat_band_mm(width_mm) on both sides: kFlatFullHeight rows, and as many columns as keep the
+/// aspect ratio of (W + 2b) × H (rounded, at least 1). Throws InvalidInputError unless both
+/// sides are positive and finite.
 [[nodiscard]] FlatImageSize flat_image_size(double width_mm, double height_mm);
 
 /// The qualities a flat tile may have besides "default" and "color" (which are endoluminal):
 /// "endoluminal", "translucent", "curvature", "distortion" — every RenderMode.
 [[nodiscard]] const std::vector<std::string>& flat_tile_qualities();
 
-/// The render request of `region` of the full image `full` of a width_mm × height_mm rectangle
-/// at out_width × out_height pixels in `quality` ("default" and "color" are endoluminal; else
-/// a RenderMode name; distortion colours the flat mesh's log_area). The region's far edges are
-/// clamped to the rectangle. Throws InvalidInputError for an unknown quality, a region outside
+/// The render request of `region` of the full image `full` (flat_image_size(width_mm,
+/// height_mm)) of a width_mm × height_mm rectangle at out_width × out_height pixels in
+/// `quality` ("default" and "color" are endoluminal; else a RenderMode name; distortion colours
+/// the flat mesh's log_area). Pixel column x is u = x · (W + 2b) / full.width − b, row y is
+/// v = y · H / full.height, so a region in the band asks for u < 0 or u > W (the renderers
+/// show the wall there periodically). The region's far edges are clamped to the image, u ≤ W +
+/// b and v ≤ H. Throws InvalidInputError for an unknown quality, a region outside
 /// the image or a size under one pixel (the renderer checks the size limits).
 [[nodiscard]] FlatRequest flat_tile_request(double width_mm, double height_mm, FlatImageSize full,
                                             const FlatPixelRegion& region, int out_width,

@@ -8,6 +8,7 @@
 
 #include "core/common/errors.hpp"
 #include "core/render/egl_context.hpp"
+#include "core/render/flat_band.hpp"
 #include "core/render/ray_uniforms.hpp"
 #include "core/render/shader_library.hpp"
 
@@ -379,22 +380,30 @@ struct GpuRayCaster::Impl {
     }
   }
 
+  // The chunk's u range is drawn one periodic piece at a time (flat_band.hpp): the faces of the
+  // rectangle's part [a, b] of the piece, with the region moved by −period · W instead of the
+  // mesh by +period · W, so that the twin of a band pixel gets the same uniforms, hence the same
+  // fragments.
   void draw_flat_chunk(Program& p, const PreparedScene& scene, const FlatRequest& r,
                        const Chunk& c) {
     const double du = (r.u1 - r.u0) / r.width, dv = (r.v1 - r.v0) / r.height;
     const double u0 = r.u0 + c.x0 * du, u1 = u0 + c.w * du;
     const double v0 = r.v0 + c.y0 * dv, v1 = v0 + c.h * dv;
-    scene.grid.faces_in_region(u0, u1, v0, v1, faces);
-    if (faces.empty()) return;
-    indices.resize(faces.size() * 3);
-    const Faces& f = scene.scene->mesh.faces;
-    for (size_t k = 0; k < faces.size(); ++k)
-      for (int j = 0; j < 3; ++j) indices[k * 3 + j] = uint32_t(f(faces[k], j));
-    gl.glBufferData(GL_ELEMENT_ARRAY_BUFFER, GLsizeiptr(indices.size() * sizeof(uint32_t)),
-                    indices.data(), GL_STREAM_DRAW);
-    gl.glUniform4f(location(p, "u_region"), float(u0), float(v0), float(1.0 / (u1 - u0)),
-                   float(1.0 / (v1 - v0)));
-    gl.glDrawElements(GL_TRIANGLES, GLsizei(indices.size()), GL_UNSIGNED_INT, nullptr);
+    const double w = scene.scene->mesh.width_mm;
+    for (const FlatPeriodicPiece& piece : flat_periodic_pieces(u0, u1, w)) {
+      scene.grid.faces_in_region(piece.u0, piece.u1, v0, v1, faces);
+      if (faces.empty()) continue;
+      indices.resize(faces.size() * 3);
+      const Faces& f = scene.scene->mesh.faces;
+      for (size_t k = 0; k < faces.size(); ++k)
+        for (int j = 0; j < 3; ++j) indices[k * 3 + j] = uint32_t(f(faces[k], j));
+      gl.glBufferData(GL_ELEMENT_ARRAY_BUFFER, GLsizeiptr(indices.size() * sizeof(uint32_t)),
+                      indices.data(), GL_STREAM_DRAW);
+      const double shift = double(piece.period) * w;
+      gl.glUniform4f(location(p, "u_region"), float(u0 - shift), float(v0), float(1.0 / (u1 - u0)),
+                     float(1.0 / (v1 - v0)));
+      gl.glDrawElements(GL_TRIANGLES, GLsizei(indices.size()), GL_UNSIGNED_INT, nullptr);
+    }
   }
 
   RgbaImage render_flat(PreparedScene& scene, const FlatRequest& r) {

@@ -101,9 +101,10 @@ void validate_flat_request(const RenderScene& scene, const FlatRequest& r,
     reject("the region " + region + " is not finite");
   if (!(r.u0 < r.u1 && r.v0 < r.v1)) reject("the region " + region + " is empty");
   const double tol = 1e-6 * std::max(w, h);
-  if (r.u0 < -tol || r.v0 < -tol || r.u1 > w + tol || r.v1 > h + tol)
-    reject("the region " + region + " is outside the rectangle [0, " + str(w) + "] × [0, " +
-           str(h) + "] mm");
+  // u may reach a whole period past either side: the wall is periodic in u (the overlap band).
+  if (r.u0 < -w - tol || r.v0 < -tol || r.u1 > 2 * w + tol || r.v1 > h + tol)
+    reject("the region " + region + " is outside [" + str(-w) + ", " + str(2 * w) + "] × [0, " +
+           str(h) + "] mm (the rectangle is " + str(w) + " mm wide, u periodic)");
   check_output_size(r.width, r.height, limits);
   validate_shading(r.shading);
   if (r.mode == RenderMode::kDistortion) {

@@ -95,9 +95,10 @@ struct ShadingOptions {
 
 /// A region of the flat rectangle rendered at width × height pixels. Pixel (x, y) (y = 0 the top
 /// row) samples u = u0 + (x + ½)(u1 − u0)/width, v = v0 + (y + ½)(v1 − v0)/height: the image's
-/// columns run around the colon, its rows along it.
+/// columns run around the colon, its rows along it. u may leave [0, W] (the overlap band across
+/// the cut, flat_band.hpp): the wall is periodic in u, u ± W showing the same wall point.
 struct FlatRequest {
-  double u0 = 0, u1 = 0;  ///< mm, 0 ≤ u0 < u1 ≤ W
+  double u0 = 0, u1 = 0;  ///< mm, −W ≤ u0 < u1 ≤ 2W
   double v0 = 0, v1 = 0;  ///< mm, 0 ≤ v0 < v1 ≤ H
   int width = 0;          ///< output pixels
   int height = 0;

@@ -51,9 +51,10 @@ class Renderer {
   /// renderer fall back to the CPU (kGpu: Error).
   void set_scene(std::shared_ptr<const RenderScene> scene);
 
-  /// Ray casts a region of the flat rectangle. Throws InvalidInputError for a bad request (a
-  /// region empty or outside [0, W] × [0, H], a size of 0 or beyond the limits, an unknown
-  /// overlay) and Error if no scene is set.
+  /// Ray casts a region of the flat rectangle; u outside [0, W] (the overlap band) shows the
+  /// wall periodically, u ± W being the same wall point, on both backends. Throws
+  /// InvalidInputError for a bad request (a region empty or outside [−W, 2W] × [0, H], a size of
+  /// 0 or beyond the limits, an unknown overlay) and Error if no scene is set.
   [[nodiscard]] RgbaImage render_flat(const FlatRequest& request);
   /// Ray casts an endoluminal view. Throws InvalidInputError for a bad request (camera at the
   /// target, fov outside (0, 170), a size beyond the limits, kDistortion) and Error without scene.

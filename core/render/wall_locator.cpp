@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "core/common/errors.hpp"
+#include "core/render/flat_band.hpp"
 #include "core/render/scene_index.hpp"
 
 namespace colonflat::render {
@@ -189,10 +190,14 @@ const RenderScene& WallLocator::scene() const { return *impl_->scene; }
 
 std::optional<WallPoint> WallLocator::at_uv(double u, double v) const {
   const FlatMesh& m = impl_->scene->mesh;
-  if (!std::isfinite(u) || !std::isfinite(v) || u < 0 || v < 0 || u > m.width_mm || v > m.height_mm)
+  const double band = flat_band_mm(m.width_mm);
+  if (!std::isfinite(u) || !std::isfinite(v) || u < -band || v < 0 || u > m.width_mm + band ||
+      v > m.height_mm)
     throw InvalidInputError("(u, v) = (" + std::to_string(u) + ", " + std::to_string(v) +
-                            ") mm is outside the rectangle [0, " + std::to_string(m.width_mm) +
+                            ") mm is outside the rectangle and its overlap band [" +
+                            std::to_string(-band) + ", " + std::to_string(m.width_mm + band) +
                             "] x [0, " + std::to_string(m.height_mm) + "]");
+  u = flat_wrap_u(u, m.width_mm);  // the band repeats the wall across the cut
   const Vector2d p(u, v);
   // The face containing p; on a shared edge either will do. Slightly outside all (rounding at
   // the rectangle's edge): the face whose weights are least negative.

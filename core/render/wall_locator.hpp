@@ -32,14 +32,17 @@ class WallLocator {
   WallLocator(WallLocator&&) noexcept;
   WallLocator& operator=(WallLocator&&) noexcept;
 
-  /// The wall point shown at (u, v): barycentric interpolation in the face containing it.
-  /// nullopt where no face covers (u, v) (finger tips collapse to nothing, slivers at the
-  /// rectangle's edge). Throws InvalidInputError if (u, v) is not finite or outside [0, W] × [0,
-  /// H].
+  /// The wall point shown at (u, v) of the flattened image: barycentric interpolation in the face
+  /// containing (flat_wrap_u(u, W), v). u may lie in the overlap band [−b, W + b] (b =
+  /// flat_band_mm(W)), where the image repeats the wall across the cut: a band point and its twin
+  /// u ± W give the same wall point, whose uv is the canonical one, in [0, W]. nullopt where no
+  /// face covers the point (finger tips collapse to nothing, slivers at the rectangle's edge).
+  /// Throws InvalidInputError if (u, v) is not finite or outside [−b, W + b] × [0, H].
   [[nodiscard]] std::optional<WallPoint> at_uv(double u, double v) const;
 
   /// The wall point nearest to `lps` (exact closest point on the mesh's triangles) with its
-  /// (u, v). Throws InvalidInputError for a non-finite point.
+  /// canonical (u, v), u ∈ [0, W] (render::flat_twin_u gives its copy in the band, if any). Throws
+  /// InvalidInputError for a non-finite point.
   [[nodiscard]] WallPoint nearest(const Eigen::Vector3d& lps) const;
 
   [[nodiscard]] const RenderScene& scene() const;

@@ -6,6 +6,7 @@
 #include "core/common/errors.hpp"
 #include "core/io/dicom.hpp"
 #include "core/io/secondary_capture.hpp"
+#include "core/render/flat_band.hpp"
 #include "core/render/text_page.hpp"
 
 namespace colonflat {
@@ -48,7 +49,10 @@ std::vector<StudyExportFile> write_study_export(const StudyView& view, render::R
     throw InvalidInputError("write_study_export: part_px must be within [16, 8192]");
   const render::FlatMesh& mesh = view.segments.front().scene->mesh;
   const double scale = scale_of(mesh, options);
-  const int width = std::max(1, int(std::lround(mesh.width_mm * scale)));
+  // The parts show what the flattened image shows: the rectangle and the overlap band on either
+  // side of the cut, so a finding on the cut is whole in the export too.
+  const double band = render::flat_band_mm(mesh.width_mm);
+  const int width = std::max(1, int(std::lround((mesh.width_mm + 2 * band) * scale)));
   const int64_t total = std::max<int64_t>(1, std::llround(mesh.height_mm * scale));
   const int parts = int((total + options.part_px - 1) / options.part_px);
   std::error_code ec;
@@ -63,8 +67,8 @@ std::vector<StudyExportFile> write_study_export(const StudyView& view, render::R
                             (parts == 1 ? " part)" : " parts)");
   for (int k = 0; k < parts; ++k) {
     render::FlatRequest r;
-    r.u0 = 0;
-    r.u1 = mesh.width_mm;
+    r.u0 = -band;
+    r.u1 = mesh.width_mm + band;
     r.v0 = double(k) * options.part_px / scale;
     r.v1 = std::min(mesh.height_mm, double(k + 1) * options.part_px / scale);
     r.width = width;

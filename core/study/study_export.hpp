@@ -26,10 +26,11 @@ struct StudyExportFile {
 
 /// Ray casts the first flattened segment of `view` with `renderer` (its scene must be that
 /// segment's; the caller serialises the renderer) from the rectum end on, in parts of
-/// options.part_px pixels along the colon, and writes each into `out_dir` (created) as a
-/// Secondary Capture of one new series ("colonflat conformal flattened colon (n parts)", each
-/// instance's ImageComments "part k of n: a-b mm from the rectum end");
-/// then `findings` (text lines; the first a title) as a report page in a second new series.
+/// options.part_px pixels along the colon, each across the whole image u ∈ [−b, W + b] (the
+/// rectangle and its overlap band, render::flat_band_mm; (W + 2b) · px_per_mm pixels), and writes
+/// each into `out_dir` (created) as a Secondary Capture of one new series ("colonflat conformal
+/// flattened colon (n parts)", each instance's ImageComments "part k of n: a-b mm from the rectum
+/// end"); then `findings` (text lines; the first a title) as a report page in a second new series.
 /// Every instance carries `source`'s patient and study attributes. Returns the files written,
 /// parts first. Throws InvalidInputError for a study without a flattened segment or bad
 /// options, and what the renderer and write_secondary_capture throw.

@@ -467,8 +467,12 @@ struct Service::Impl {
         arclength.push_back(b.arclength_mm);
         scale.push_back(b.wall_mm_per_flat_mm);
       }
+      // The image spans u ∈ [−band, W + band]: the viewer maps its columns to u with these.
+      const double band = render::flat_band_mm(mesh.width_mm);
       send_json(res, {{"width_mm", mesh.width_mm},
                       {"height_mm", mesh.height_mm},
+                      {"band_mm", band},
+                      {"image_u_mm", {-band, mesh.width_mm + band}},
                       {"image_width", s->full.width},
                       {"image_height", s->full.height},
                       {"v_mm", v},
@@ -492,8 +496,12 @@ struct Service::Impl {
       const render::WallPoint p = segment(*s).locator->nearest(
           {number_param(req, "x"), number_param(req, "y"), number_param(req, "z")});
       json j = wall_point_json(p);
-      j["u"] = p.uv.x();
+      j["u"] = p.uv.x();  // canonical, in [0, W]
       j["v"] = p.uv.y();
+      // Near the cut the image shows the point twice: its copy in the overlap band.
+      const double w = segment(*s).scene->mesh.width_mm;
+      const auto twin = render::flat_twin_u(std::clamp(p.uv.x(), 0.0, w), w);
+      j["u_twin"] = twin ? json(*twin) : json(nullptr);
       send_json(res, j);
     });
     http.Get(study + "/view3d", [this](const httplib::Request& req, httplib::Response& res) {

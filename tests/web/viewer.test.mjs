@@ -184,6 +184,14 @@ describe('the reading-room viewer', { timeout: 900000 }, () => {
     await eventually(() => tiles().length > 0, 'a tile was requested');
     await eventually(async () => await drawnFraction(page) > 0.05, 'tiles were drawn');
     assert.ok(tiles().every(([, status]) => status === 200), JSON.stringify(tiles().slice(0, 5)));
+    // The true cut (u = 0 and u = W) is marked by two thin lines along the whole colon; beyond
+    // them the image repeats the wall (the overlap band).
+    const cuts = page.locator('#flat-view .cut-line');
+    await eventually(async () => await cuts.count() === 2, 'the cut is marked by two lines');
+    const [first, second] = [await cuts.nth(0).boundingBox(), await cuts.nth(1).boundingBox()];
+    for (const line of [first, second])
+      assert.ok(line && line.width > 500 && line.height <= 4, JSON.stringify({ first, second }));
+    assert.ok(Math.abs(first.y - second.y) > 20, `the lines lie apart: ${JSON.stringify({ first, second })}`);
     await shot('02-flattened-colon-1280');
   });
 

@@ -11,9 +11,11 @@ namespace {
 
 int64_t ceil_div(int64_t a, int64_t b) { return (a + b - 1) / b; }
 
-TEST(FlatTiles, FullSizeIs16384AlongTheColonKeepingTheAspectRatio) {
-  EXPECT_EQ(flat_image_size(100, 1200), (FlatImageSize{1365, 16384}));
-  EXPECT_EQ(flat_image_size(1e-6, 1000).width, 1);  // never zero columns
+// The image is the rectangle and its overlap band b = max(15 mm, W / 10) on both sides.
+TEST(FlatTiles, FullSizeIs16384AlongTheColonKeepingTheAspectRatioOfTheBandedImage) {
+  EXPECT_EQ(flat_image_size(100, 1200), (FlatImageSize{1775, 16384}));  // (100 + 30) / 1200
+  EXPECT_EQ(flat_image_size(300, 1200), (FlatImageSize{4915, 16384}));  // (300 + 60) / 1200
+  EXPECT_EQ(flat_image_size(1e-6, 1e9).width, 1);                       // never zero columns
   EXPECT_THROW((void)flat_image_size(0, 1000), InvalidInputError);
   EXPECT_THROW((void)flat_image_size(100, -1), InvalidInputError);
   EXPECT_THROW((void)flat_image_size(std::nan(""), 1000), InvalidInputError);
@@ -57,23 +59,26 @@ TEST(FlatTiles, EveryLevelIsTiledExactlyOnceAtTheLevelsSize) {
   }
 }
 
-TEST(FlatTiles, ARequestCoversItsPartOfTheRectangle) {
+TEST(FlatTiles, ARequestCoversItsPartOfTheImage) {
   const FlatImageSize full{1000, 16384};
-  const double w_mm = 100, h_mm = 1638.4;  // 0.1 mm per pixel both ways
+  const double w_mm = 70, h_mm = 1638.4;  // 70 + 2 · 15 mm of band: 0.1 mm per pixel both ways
+  ASSERT_EQ(flat_image_size(w_mm, h_mm), full);
   const FlatRequest r =
       flat_tile_request(w_mm, h_mm, full, {512, 1024, 256, 512}, 128, 256, "default");
-  EXPECT_DOUBLE_EQ(r.u0, 51.2);
-  EXPECT_DOUBLE_EQ(r.u1, 76.8);
+  EXPECT_DOUBLE_EQ(r.u0, 51.2 - 15);
+  EXPECT_DOUBLE_EQ(r.u1, 76.8 - 15);
   EXPECT_DOUBLE_EQ(r.v0, 102.4);
   EXPECT_DOUBLE_EQ(r.v1, 153.6);
   EXPECT_EQ(r.width, 128);
   EXPECT_EQ(r.height, 256);
   EXPECT_EQ(r.mode, RenderMode::kEndoluminal);
   EXPECT_TRUE(r.shading.overlay.empty());
-  // The far edge of an edge tile is the rectangle's, never beyond it.
+  // The first column is the band's start, the far edge of an edge tile the band's end, never
+  // beyond it.
+  EXPECT_DOUBLE_EQ(flat_tile_request(w_mm, h_mm, full, {0, 0, 8, 8}, 8, 8, "default").u0, -15);
   const FlatRequest edge =
-      flat_tile_request(w_mm, h_mm, full, {768, 0, 232, 256}, 232, 256, "translucent");
-  EXPECT_DOUBLE_EQ(edge.u1, w_mm);
+      flat_tile_request(w_mm, h_mm, full, {768, 0, 256, 256}, 232, 256, "translucent");
+  EXPECT_DOUBLE_EQ(edge.u1, w_mm + 15);
   EXPECT_EQ(edge.mode, RenderMode::kTranslucent);
   EXPECT_EQ(flat_tile_request(w_mm, h_mm, full, {0, 0, 1, 1}, 1, 1, "color").mode,
             RenderMode::kEndoluminal);

@@ -10,6 +10,7 @@
 
 #include "core/common/errors.hpp"
 #include "core/phantom/phantom_truth.hpp"
+#include "core/render/flat_band.hpp"
 #include "core/render/renderer.hpp"
 #include "tests/support/study_cache.hpp"
 #include "tests/support/temp_dir.hpp"
@@ -269,12 +270,60 @@ TEST_F(StudyViews, GpuAndCpuAgreeOnThePhantom) {
   }
 }
 
-TEST_F(StudyViews, LocatorRefusesPointsOutsideTheRectangle) {
+TEST_F(StudyViews, LocatorRefusesPointsOutsideTheImage) {
   const auto& mesh = seg().scene->mesh;
-  EXPECT_THROW((void)seg().locator->at_uv(-1, 10), InvalidInputError);
+  const double band = render::flat_band_mm(mesh.width_mm);
+  EXPECT_THROW((void)seg().locator->at_uv(-band - 1, 10), InvalidInputError);
+  EXPECT_THROW((void)seg().locator->at_uv(mesh.width_mm + band + 1, 10), InvalidInputError);
   EXPECT_THROW((void)seg().locator->at_uv(10, mesh.height_mm + 1), InvalidInputError);
   EXPECT_THROW((void)seg().locator->at_uv(NAN, 10), InvalidInputError);
   EXPECT_THROW((void)seg().locator->nearest(Vector3d(NAN, 0, 0)), InvalidInputError);
+}
+
+// The overlap band shows the wall across the cut: every point of it is its twin's wall point,
+// map(u) = map(u ± W), to float precision (the flat mesh stores float positions).
+TEST_F(StudyViews, TheBandMapsToTheSameWallPointsAsTheirTwins) {
+  const auto& mesh = seg().scene->mesh;
+  int checked = 0;
+  double worst = 0;
+  for (double v = 2; v < mesh.height_mm - 2; v += 11.3)
+    for (double u = 0; u <= mesh.width_mm; u += 0.61) {
+      const auto twin = render::flat_twin_u(u, mesh.width_mm);
+      if (!twin) continue;
+      const auto a = seg().locator->at_uv(u, v), b = seg().locator->at_uv(*twin, v);
+      ASSERT_EQ(a.has_value(), b.has_value()) << u << " " << v;
+      if (!a) continue;
+      worst = std::max(worst, (a->position_lps - b->position_lps).norm());
+      ++checked;
+    }
+  std::printf("band vs twin: %d points, largest 3D difference %.2g mm\n", checked, worst);
+  EXPECT_GT(checked, 2000);
+  EXPECT_LT(worst, 1e-4);  // float's resolution at the phantom's ~300 mm coordinates is 3e-5 mm
+}
+
+// Every polyp's footprint (its head's image: the flat mesh vertices on it, and at least its
+// radius) lies whole inside the image u ∈ [−b, W + b] at least once; those the cut splits
+// within the rectangle [0, W] are whole in the band.
+TEST_F(StudyViews, EveryPolypAppearsWholeInTheImageWithItsBand) {
+  const auto& mesh = seg().scene->mesh;
+  const double w = mesh.width_mm, band = render::flat_band_mm(w);
+  int split_by_the_cut = 0;
+  for (const auto& p : truth_->polyps) {
+    const Eigen::Vector2d base = seg().locator->nearest(p.base_lps).uv;
+    auto [centre, radius] = footprint_in_uv(mesh, p, base);
+    radius = std::max(radius, p.radius_mm);
+    const double c = render::flat_wrap_u(centre.x(), w);
+    const bool split = c - radius < 0 || c + radius > w;
+    split_by_the_cut += split;
+    bool whole = false;
+    for (const double shift : {-w, 0.0, w})
+      whole = whole || (c + shift - radius >= -band && c + shift + radius <= w + band);
+    std::printf("polyp %d: u %.1f ± %.1f mm of [0, %.1f], band %.1f mm%s\n", p.id, c, radius, w,
+                band, split ? ": split by the cut, whole in the band" : "");
+    EXPECT_TRUE(whole) << "polyp " << p.id << " at u " << c << " ± " << radius;
+  }
+  EXPECT_GE(split_by_the_cut, 1) << "no polyp of the phantom lies on the cut: the test shows "
+                                    "nothing about the band";
 }
 
 TEST(StudyScene, RefusesWhatIsNotAViewableStudy) {

@@ -116,8 +116,8 @@ TEST_F(Service, InfoJsonDescribesAnImageService3AtFullResolution) {
   EXPECT_NE(info["id"].get<std::string>().find(*id_), std::string::npos);
   EXPECT_EQ(info["id"].get<std::string>().rfind("http://127.0.0.1:", 0), 0u) << info["id"];
   // Behind a TLS proxy the id must be the https URL the client used.
-  auto proxied = server_->client().Get(iiif("info.json"), {{"X-Forwarded-Proto", "https"},
-                                                           {"Host", "colon.example.org"}});
+  auto proxied = server_->client().Get(
+      iiif("info.json"), {{"X-Forwarded-Proto", "https"}, {"Host", "colon.example.org"}});
   ASSERT_TRUE(proxied);
   EXPECT_EQ(body_json(proxied)["id"], "https://colon.example.org/iiif/3/" + *id_);
 }
@@ -203,8 +203,63 @@ TEST_F(Service, MapAndLocateRoundTrip) {
   EXPECT_LT((a - b).norm(), 0.7);  // half a voxel of the small phantom
   EXPECT_LT(back["distance_mm"].get<double>(), 0.01);
   expect_problem(c.Get(api("/map?u=abc&v=3")), 400, "not a number");
-  expect_problem(c.Get(api("/map?u=-5&v=3")), 400, "outside the rectangle");
+  expect_problem(c.Get(api("/map?u=-500&v=3")), 400, "outside the rectangle and its overlap band");
   expect_problem(c.Get(api("/locate?x=1&y=2")), 400, "'z'");
+}
+
+// The image repeats the wall across the cut: info.json's full width is the rectangle's plus a
+// band of b = max(15 mm, W / 10) on both sides, at the image's own mm per pixel.
+TEST_F(Service, InfoJsonWidthGrowsByTheOverlapBand) {
+  auto c = server_->client();
+  const json rect = body_json(c.Get(api("")))["rectangle"];
+  const double w = rect["width"], h = rect["height"], band = std::max(15.0, 0.1 * w);
+  const json info = body_json(c.Get(iiif("info.json")));
+  const double px_per_mm = info["height"].get<double>() / h;
+  EXPECT_EQ(info["width"].get<int64_t>(), std::llround((w + 2 * band) * px_per_mm));
+  EXPECT_NEAR(info["width"].get<double>() - w * px_per_mm, 2 * band * px_per_mm, 1.0);
+  const json ruler = body_json(c.Get(api("/ruler?bands=8")));
+  EXPECT_DOUBLE_EQ(ruler["band_mm"].get<double>(), band);
+  EXPECT_DOUBLE_EQ(ruler["image_u_mm"][0].get<double>(), -band);
+  EXPECT_DOUBLE_EQ(ruler["image_u_mm"][1].get<double>(), w + band);
+  EXPECT_EQ(ruler["image_width"], info["width"]);
+}
+
+// map in the band is the map of its twin inside the rectangle; locate gives the canonical u and
+// the twin; an annotation placed in the band is its twin's finding.
+TEST_F(Service, TheBandMapsToItsTwinsWallPoint) {
+  auto c = server_->client();
+  const double w = body_json(c.Get(api("")))["rectangle"]["width"];
+  const double band = std::max(15.0, 0.1 * w);
+  const auto map = [&](double u, double v) {
+    auto r = c.Get(api("/map?u=" + std::to_string(u) + "&v=" + std::to_string(v)));
+    EXPECT_TRUE(r && r->status == 200) << (r ? r->body : "no response");
+    return body_json(r);
+  };
+  int compared = 0;
+  for (const double v : {150.0, 420.0, 777.0})
+    for (const double u : {-band + 0.5, -7.25, -0.4, w + 0.4, w + 6.5, w + band - 0.5}) {
+      const double twin = u < 0 ? u + w : u - w;
+      const json a = map(u, v), b = map(twin, v);
+      for (int k = 0; k < 3; ++k)
+        EXPECT_NEAR(a["point_lps"][k].get<double>(), b["point_lps"][k].get<double>(), 1e-4)
+            << u << " " << v;
+      EXPECT_NEAR(a["uv"][0].get<double>(), twin, 1e-4) << "the canonical u";
+      const json back = body_json(
+          c.Get(api("/locate?x=" + a["point_lps"][0].dump() + "&y=" + a["point_lps"][1].dump() +
+                    "&z=" + a["point_lps"][2].dump())));
+      EXPECT_NEAR(back["u"].get<double>(), twin, 0.05);
+      ASSERT_TRUE(back["u_twin"].is_number()) << back.dump();
+      EXPECT_NEAR(back["u_twin"].get<double>(), u, 0.05);
+      ++compared;
+    }
+  EXPECT_EQ(compared, 18);
+  const json finding = {{"u", -3.0}, {"v", 300.0}, {"label", "on the cut"}};
+  auto r = c.Post(api("/annotations"), finding.dump(), "application/json");
+  ASSERT_TRUE(r && r->status == 201) << (r ? r->body : "no response");
+  const json a = body_json(r), twin = map(w - 3.0, 300.0);
+  for (int k = 0; k < 3; ++k)
+    EXPECT_NEAR(a["point_lps"][k].get<double>(), twin["point_lps"][k].get<double>(), 1e-4);
+  EXPECT_EQ(c.Delete(api("/annotations/" + a["id"].get<std::string>()))->status, 204);
 }
 
 TEST_F(Service, LinkedViewsArePngs) {

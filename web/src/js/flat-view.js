@@ -4,7 +4,9 @@
 // along the colon, so the bar follows the position as well as the zoom).
 //
 // Coordinates: the server's image has u (around, mm of the rectangle) along x and v (along the
-// colon) along y; the viewer turns it by 270° so that v runs left to right.
+// colon) along y; the viewer turns it by 270° so that v runs left to right. Its columns span
+// u ∈ [−band, W + band] (the ruler's image_u_mm): the wall repeats across the cut, so a finding
+// on the cut is whole once; thin lines mark the true cut at u = 0 and u = W.
 /* global OpenSeadragon */
 import { authHeaders, getJson } from './api.js';
 
@@ -40,6 +42,7 @@ export class FlatView {
     this.viewer.addOnceHandler('open', () => {
       if (bounds) this.viewer.viewport.fitBounds(bounds, true);
       for (const [key, element] of this.overlays) this.placeOverlay(key, element);
+      this.markCut();
     });
   }
 
@@ -83,13 +86,20 @@ export class FlatView {
     this.viewer.addHandler('resize', () => this.drawRuler());
   }
 
-  // (u, v) in mm of the rectangle at a pixel of the viewer element, or null off the image.
+  // (u, v) in mm at a pixel of the viewer element, or null off the image. In the overlap band
+  // u is below 0 or above W: the server resolves it to the twin's wall point.
   uvAtPixel(pixel) {
     const point = this.viewer.viewport.pointFromPixel(pixel);
     const image = this.viewer.viewport.viewportToImageCoordinates(point);
     if (image.x < 0 || image.y < 0 || image.x > this.info.width || image.y > this.info.height)
       return null;
-    return { u: image.x * this.mmPerPixel(), v: image.y * this.mmPerPixel() };
+    return { u: this.ruler.image_u_mm[0] + image.x * this.mmPerPixelU(),
+             v: image.y * this.mmPerPixel() };
+  }
+
+  // Image columns per mm of u (the band included) and rows per mm of v: equal but for rounding.
+  mmPerPixelU() {
+    return (this.ruler.image_u_mm[1] - this.ruler.image_u_mm[0]) / this.info.width;
   }
 
   mmPerPixel() {
@@ -97,8 +107,26 @@ export class FlatView {
   }
 
   viewportPoint(u, v) {
-    const px = this.mmPerPixel();
-    return this.viewer.viewport.imageToViewportCoordinates(u / px, v / px);
+    return this.viewer.viewport.imageToViewportCoordinates(
+      (u - this.ruler.image_u_mm[0]) / this.mmPerPixelU(), v / this.mmPerPixel());
+  }
+
+  // The true cut, u = 0 and u = W, as thin lines the length of the colon (a rectangle of no
+  // width in u; its bounding box on screen, turned with the image, is a line styled by CSS).
+  markCut() {
+    for (const u of [0, this.ruler.width_mm]) {
+      const key = `cut-${u === 0 ? 'start' : 'end'}`;
+      let element = this.overlays.get(key);
+      if (!element) {
+        element = document.createElement('div');
+        element.className = 'cut-line';
+        element.dataset.key = key;
+        element.title = 'the cut: the image repeats the wall beyond this line';
+        this.overlays.set(key, element);
+      }
+      element.dataset.cutU = u;
+      this.placeOverlay(key, element);
+    }
   }
 
   elementX(v) {
@@ -106,8 +134,25 @@ export class FlatView {
     return this.viewer.viewport.pixelFromPoint(point, true).x;
   }
 
-  // A marker (an element) at (u, v); the same key moves it.
+  // A marker (an element) at (u, v); the same key moves it. A point near the cut shows twice in
+  // the image (once in the overlap band), and so does its marker.
   mark(key, u, v, className) {
+    this.markOne(key, u, v, className);
+    const twin = this.twinU(u);
+    if (twin === null) this.unmarkOne(`${key}~twin`);
+    else this.markOne(`${key}~twin`, twin, v, className);
+  }
+
+  // The other u at which the image shows the wall point at u, or null: u ± W inside
+  // image_u_mm.
+  twinU(u) {
+    if (!this.ruler) return null;
+    const [lo, hi] = this.ruler.image_u_mm, w = this.ruler.width_mm;
+    const twin = [u + w, u - w].find((t) => t >= lo && t <= hi);
+    return twin === undefined ? null : twin;
+  }
+
+  markOne(key, u, v, className) {
     let element = this.overlays.get(key);
     if (!element) {
       element = document.createElement('div');
@@ -122,12 +167,27 @@ export class FlatView {
 
   placeOverlay(key, element) {
     if (!this.viewer || !this.viewer.world.getItemCount()) return;
+    if (element.dataset.cutU !== undefined) return this.placeCutLine(element);
     const location = this.viewportPoint(Number(element.dataset.u), Number(element.dataset.v));
     if (this.viewer.getOverlayById(element)) this.viewer.updateOverlay(element, location);
     else this.viewer.addOverlay({ element, location, placement: OpenSeadragon.Placement.CENTER });
   }
 
+  placeCutLine(element) {
+    const top = this.viewportPoint(Number(element.dataset.cutU), 0);
+    const bottom = this.viewportPoint(Number(element.dataset.cutU), this.ruler.height_mm);
+    const location = new OpenSeadragon.Rect(top.x, top.y, 0, bottom.y - top.y);
+    if (this.viewer.getOverlayById(element)) this.viewer.removeOverlay(element);
+    this.viewer.addOverlay({ element, location,
+                             rotationMode: OpenSeadragon.OverlayRotationMode.BOUNDING_BOX });
+  }
+
   unmark(key) {
+    this.unmarkOne(key);
+    this.unmarkOne(`${key}~twin`);
+  }
+
+  unmarkOne(key) {
     const element = this.overlays.get(key);
     if (!element) return;
     this.viewer.removeOverlay(element);
