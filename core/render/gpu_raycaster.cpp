@@ -380,21 +380,21 @@ struct GpuRayCaster::Impl {
     }
   }
 
-  // The chunk's u range is drawn one periodic piece at a time (flat_band.hpp): the faces of the
-  // rectangle's part [a, b] of the piece, with the region moved by −period · W instead of the
-  // mesh by +period · W, so that the twin of a band pixel gets the same uniforms, hence the same
-  // fragments.
+  // The chunk's u range (it may reach into the overlap band) is drawn one periodic piece at a
+  // time (flat_band.hpp): the faces over the piece's part of the rectangle, with the region
+  // moved by −period · W rather than the mesh by +period · W, so that a band pixel and its twin
+  // get the same uniforms, hence the same fragments.
   void draw_flat_chunk(Program& p, const PreparedScene& scene, const FlatRequest& r,
                        const Chunk& c) {
     const double du = (r.u1 - r.u0) / r.width, dv = (r.v1 - r.v0) / r.height;
     const double u0 = r.u0 + c.x0 * du, u1 = u0 + c.w * du;
     const double v0 = r.v0 + c.y0 * dv, v1 = v0 + c.h * dv;
     const double w = scene.scene->mesh.width_mm;
+    const Faces& f = scene.scene->mesh.faces;
     for (const FlatPeriodicPiece& piece : flat_periodic_pieces(u0, u1, w)) {
       scene.grid.faces_in_region(piece.u0, piece.u1, v0, v1, faces);
       if (faces.empty()) continue;
       indices.resize(faces.size() * 3);
-      const Faces& f = scene.scene->mesh.faces;
       for (size_t k = 0; k < faces.size(); ++k)
         for (int j = 0; j < 3; ++j) indices[k * 3 + j] = uint32_t(f(faces[k], j));
       gl.glBufferData(GL_ELEMENT_ARRAY_BUFFER, GLsizeiptr(indices.size() * sizeof(uint32_t)),

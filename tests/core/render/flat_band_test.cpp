@@ -130,6 +130,21 @@ TEST(FlatBand, GpuMatchesCpuAcrossTheCut) {
   EXPECT_GE(db, 35.0);
 }
 
+// Chunks that straddle the cut are drawn in pieces; the seams between chunks and pieces vanish.
+TEST(FlatBand, ChunkedDrawsAcrossTheCutAreSeamless) {
+  render::Renderer& whole = cylinder_renderer(Backend::kAuto);
+  COLONFLAT_REQUIRE_GPU(whole);
+  render::RendererOptions options;
+  options.max_chunk_px = 64;
+  render::Renderer chunked(options);
+  chunked.set_scene(make_cylinder_scene());
+  const double b = flat_band_mm(kW);
+  FlatRequest req;
+  req.u0 = -b, req.u1 = kW + b, req.v0 = 0, req.v1 = kH;
+  req.width = 150, req.height = 190;  // 3 × 3 chunks, the first and last across the cut
+  EXPECT_GE(psnr(whole.render_flat(req), chunked.render_flat(req)), 50.0);
+}
+
 TEST(FlatBand, RegionsBeyondAPeriodAreRefused) {
   render::Renderer& r = cylinder_renderer(Backend::kCpu);
   EXPECT_THROW((void)r.render_flat(strip(-kW - 1, 0)), InvalidInputError);
@@ -149,7 +164,10 @@ TEST(FlatBand, LocatorMapsTheBandToItsTwinsWallPoint) {
       const auto a = locator.at_uv(u, v), c = locator.at_uv(*twin, v);
       ASSERT_TRUE(a && c) << u << " " << v;
       EXPECT_LT((a->position_lps - c->position_lps).norm(), 2e-5) << u << " " << *twin;
-      EXPECT_LT((a->uv - c->uv).norm(), 2e-5) << u << " " << *twin;  // both canonical
+      // Both canonical: equal, but on the cut itself, which is u = 0 and u = W at once.
+      const double du = a->uv.x() - c->uv.x();
+      EXPECT_LT(std::abs(du - kW * std::round(du / kW)), 2e-5) << u << " " << *twin;
+      EXPECT_NEAR(a->uv.y(), c->uv.y(), 2e-5);
       EXPECT_NEAR(a->camera_s_mm, c->camera_s_mm, 2e-5);
       // And it is the cylinder's own point at that angle (the mesh is a 96-gon: 8 µm off).
       const double angle = u / kSpec.radius_mm * 180 / kPi;

@@ -98,9 +98,9 @@ TEST(Prerender, IiifPyramidHasEveryTileAtItsSizeAndALevel0InfoJson) {
   EXPECT_EQ(info["height"], 16384);  // the service's full size
   // ... whose columns include the overlap band across the cut on both sides.
   const json rect = read_json(testing::small_study_dir() / "study.json")["rectangle"];
-  const double w = rect["width"], h = rect["height"];
-  EXPECT_EQ(info["width"], render::flat_image_size(w, h).width);
-  EXPECT_EQ(info["width"], std::llround(16384 * (w + 2 * render::flat_band_mm(w)) / h));
+  const double w_mm = rect["width"], h_mm = rect["height"];
+  EXPECT_EQ(info["width"], render::flat_image_size(w_mm, h_mm).width);
+  EXPECT_EQ(info["width"], std::llround(16384 * (w_mm + 2 * render::flat_band_mm(w_mm)) / h_mm));
   EXPECT_EQ(info["tiles"][0]["width"], 256);
   EXPECT_EQ(info["tiles"][0]["scaleFactors"], json::array({16, 32, 64}));  // levels 0-2 of 0-6
   const auto expected = expected_iiif_tiles(info);
