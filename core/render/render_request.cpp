@@ -103,8 +103,9 @@ void validate_flat_request(const RenderScene& scene, const FlatRequest& r,
   const double tol = 1e-6 * std::max(w, h);
   // u may reach a whole period past either side: the wall is periodic in u (the overlap band).
   if (r.u0 < -w - tol || r.v0 < -tol || r.u1 > 2 * w + tol || r.v1 > h + tol)
-    reject("the region " + region + " is outside [" + str(-w) + ", " + str(2 * w) + "] × [0, " +
-           str(h) + "] mm (the rectangle is " + str(w) + " mm wide, u periodic)");
+    reject("the region " + region + " is outside the rectangle [0, " + str(w) + "] × [0, " +
+           str(h) + "] mm repeated once on either side in u ([" + str(-w) + ", " + str(2 * w) +
+           "], the wall being periodic in u)");
   check_output_size(r.width, r.height, limits);
   validate_shading(r.shading);
   if (r.mode == RenderMode::kDistortion) {

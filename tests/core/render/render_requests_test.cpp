@@ -83,8 +83,14 @@ TEST(RenderRequest, RejectsBadFlatRequests) {
   check([](FlatRequest& r) { r.u1 = r.u0; }, "is empty");
   check([](FlatRequest& r) { std::swap(r.v0, r.v1); }, "is empty");
   check([](FlatRequest& r) { r.u0 = kNaN; }, "not finite");
-  check([](FlatRequest& r) { r.u0 = -1; }, "outside the rectangle");
-  check([](FlatRequest& r) { r.u1 = kW + 0.5; }, "outside the rectangle");
+  // u may leave [0, W] by up to a period (the overlap band across the cut), no further.
+  EXPECT_NO_THROW(render::validate_flat_request(scene, [] {
+    FlatRequest r = good_flat();
+    r.u0 = -kW, r.u1 = 2 * kW;
+    return r;
+  }()));
+  check([](FlatRequest& r) { r.u0 = -kW - 1; }, "outside the rectangle");
+  check([](FlatRequest& r) { r.u1 = 2 * kW + 0.5; }, "outside the rectangle");
   check([](FlatRequest& r) { r.v1 = kSpec.length_mm + 1; }, "outside the rectangle");
   check([](FlatRequest& r) { r.v0 = 200, r.v1 = 300; }, "outside the rectangle");
   check([](FlatRequest& r) { r.width = 0; }, "is empty");
@@ -153,7 +159,7 @@ TEST_P(RendererGuards, RejectBadRequestsBeforeRendering) {
   render::Renderer& r = cylinder_renderer(GetParam());
   if (GetParam() != Backend::kCpu) COLONFLAT_REQUIRE_GPU(r);
   FlatRequest flat = good_flat();
-  flat.u0 = -3;
+  flat.u0 = -kW - 3;  // beyond the periodic repeat
   EXPECT_THROW((void)r.render_flat(flat), InvalidInputError);
   flat = good_flat();
   flat.width = 1 << 15;
