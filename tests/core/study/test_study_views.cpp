@@ -281,13 +281,15 @@ TEST_F(StudyViews, LocatorRefusesPointsOutsideTheImage) {
 }
 
 // The overlap band shows the wall across the cut: every point of it is its twin's wall point,
-// map(u) = map(u ± W), to float precision (the flat mesh stores float positions).
+// map(u) = map(u ± W), to float precision (the flat mesh stores float positions). (The cut line
+// itself, u = 0 and u = W, is two copies of the mesh's cut vertices, whose faces at the
+// rectangle's corners may differ: it is not sampled.)
 TEST_F(StudyViews, TheBandMapsToTheSameWallPointsAsTheirTwins) {
   const auto& mesh = seg().scene->mesh;
   int checked = 0;
   double worst = 0;
   for (double v = 2; v < mesh.height_mm - 2; v += 11.3)
-    for (double u = 0; u <= mesh.width_mm; u += 0.61) {
+    for (double u = 0.05; u <= mesh.width_mm; u += 0.61) {
       const auto twin = render::flat_twin_u(u, mesh.width_mm);
       if (!twin) continue;
       const auto a = seg().locator->at_uv(u, v), b = seg().locator->at_uv(*twin, v);
