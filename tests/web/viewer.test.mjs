@@ -195,6 +195,30 @@ describe('the reading-room viewer', { timeout: 900000 }, () => {
     await shot('02-flattened-colon-1280');
   });
 
+  it('resolves a click in the overlap band beyond the cut to its twin inside the rectangle', async () => {
+    const lines = page.locator('#flat-view .cut-line');
+    const [a, b] = [await lines.nth(0).boundingBox(), await lines.nth(1).boundingBox()];
+    const upper = a.y < b.y ? a : b;  // the band lies beyond it, towards the image's edge
+    const maps = [];
+    const onRequest = (r) => { if (r.url().includes('/map?')) maps.push(r.url()); };
+    page.on('request', onRequest);
+    await page.mouse.click(upper.x + upper.width / 2, upper.y - 5);
+    await eventually(() => maps.length > 0, 'the click asked for its wall point');
+    page.off('request', onRequest);
+    const query = new URL(maps[0]).searchParams;
+    const u = Number(query.get('u')), v = Number(query.get('v'));
+    const ruler = (await api(base, `/api/v1/studies/${studyId}/ruler?bands=2`)).body;
+    assert.ok(u < 0 || u > ruler.width_mm, `u = ${u} mm lies in the band beyond [0, ${ruler.width_mm}]`);
+    const twin = u < 0 ? u + ruler.width_mm : u - ruler.width_mm;
+    const [inBand, inside] = await Promise.all([u, twin].map((x) =>
+      api(base, `/api/v1/studies/${studyId}/map?u=${x}&v=${v}`)));
+    assert.equal(inBand.status, 200, JSON.stringify(inBand.body));
+    inBand.body.point_lps.forEach((c, k) => assert.ok(Math.abs(c - inside.body.point_lps[k]) < 1e-3,
+                                                      JSON.stringify({ inBand, inside })));
+    await imageLoaded(page, '#view3d');
+    await shot('02b-click-in-the-band');
+  });
+
   it('opens the 3D, MPR and overview images of a clicked point', async () => {
     const box = await page.locator('#flat-view').boundingBox();
     await page.mouse.click(box.x + box.width / 2, box.y + box.height / 2);

@@ -111,8 +111,9 @@ export class FlatView {
       (u - this.ruler.image_u_mm[0]) / this.mmPerPixelU(), v / this.mmPerPixel());
   }
 
-  // The true cut, u = 0 and u = W, as thin lines the length of the colon (a rectangle of no
-  // width in u; its bounding box on screen, turned with the image, is a line styled by CSS).
+  // The true cut, u = 0 and u = W, as thin lines the length of the colon (a rectangle 0.1 mm
+  // wide in u — OpenSeadragon cannot turn one of no width; its bounding box on screen, turned
+  // with the image, is a line styled by CSS).
   markCut() {
     for (const u of [0, this.ruler.width_mm]) {
       const key = `cut-${u === 0 ? 'start' : 'end'}`;
@@ -174,9 +175,9 @@ export class FlatView {
   }
 
   placeCutLine(element) {
-    const top = this.viewportPoint(Number(element.dataset.cutU), 0);
-    const bottom = this.viewportPoint(Number(element.dataset.cutU), this.ruler.height_mm);
-    const location = new OpenSeadragon.Rect(top.x, top.y, 0, bottom.y - top.y);
+    const u = Number(element.dataset.cutU);
+    const top = this.viewportPoint(u, 0), bottom = this.viewportPoint(u + 0.1, this.ruler.height_mm);
+    const location = new OpenSeadragon.Rect(top.x, top.y, bottom.x - top.x, bottom.y - top.y);
     if (this.viewer.getOverlayById(element)) this.viewer.removeOverlay(element);
     this.viewer.addOverlay({ element, location,
                              rotationMode: OpenSeadragon.OverlayRotationMode.BOUNDING_BOX });
