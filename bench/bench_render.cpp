@@ -194,6 +194,11 @@ void bench_tiles(render::Renderer& renderer, const render::RenderScene& scene, i
   const double px = 256.0 * 256.0;
   const std::string n = " (median of " + std::to_string(count) + ")";
   row("flat tile 256², render + readback" + n, median(render_s), px);
+  for (int zoom = 0; zoom < 5; ++zoom) {  // tile_requests cycles the side through 8 … 128 mm
+    std::vector<Time> side;
+    for (size_t i = size_t(zoom); i < render_s.size(); i += 5) side.push_back(render_s[i]);
+    row("  of them " + std::to_string(8 << zoom) + " mm tiles", median(side), px);
+  }
   row("flat tile 256² + PNG" + n, median(png_s), px);
   row("flat tile 256² + JPEG q90" + n, median(jpeg_s), px);
   row("flat tile 256² + WebP q90" + n, median(webp_s), px);
