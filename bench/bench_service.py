@@ -7,8 +7,9 @@
 Generates the phantom, starts `build/colonflat serve` on a free port, creates a study through
 the API and waits until it is ready. Then, with wrk:
   cached   — 200 full-resolution 256² IIIF tiles, each fetched once first, at 64 connections;
-  uncached — 3000 distinct tiles at several zooms on a freshly started server, at 16
-             connections (a 10 s run asks for fewer than exist, so every request renders);
+  uncached — 3000 distinct tiles at several zooms on a freshly started server, at 16 and 64
+             connections (a 10 s run asks for fewer than exist, so every request renders), with
+             the default renderer policy and with everything on llvmpipe (the peer);
   nginx    — the same 200 cached tiles saved as files and served by nginx, 64 connections.
 Prints req/s and latency percentiles for each, and our/nginx throughput for cached tiles.
 """
@@ -59,9 +60,9 @@ def get(url, data=None, headers=None):
         return r.read()
 
 
-def start_server(data, import_root, port):
+def start_server(data, import_root, port, extra=()):
     proc = subprocess.Popen([str(CLI), "serve", "--data", str(data), "--port", str(port),
-                             "--import-root", str(import_root), "--no-access-log"],
+                             "--import-root", str(import_root), "--no-access-log", *extra],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     for _ in range(300):
         try:
@@ -164,12 +165,20 @@ def main():
         (work / "cached.txt").write_text("\n".join(cached) + "\n")
         ours = wrk(port, work / "cached.txt", 64, a.seconds, work)
         stop(server)
-        server = start_server(work / "data", work, port)  # a cold cache
-        (work / "uncached.txt").write_text(
-            "\n".join(tile_paths(study, width, height, 3000, [1, 2, 4, 8], 2)) + "\n")
-        get(f"{base}/iiif/3/{study}/0,0,256,256/64,/0/default.jpg")  # open the study first
-        cold = wrk(port, work / "uncached.txt", 16, a.seconds, work)
-        stop(server)
+        # Uncached: each run on a freshly started server (a cold cache) with its own tiles, at 16
+        # and 64 connections; the coarse tiles on the CPU ray caster (the default) and, as the
+        # peer in the same run, everything on llvmpipe (--software-cpu-tiles-from 0).
+        cold = {}
+        for seed, (connections, policy) in enumerate(
+                [(16, "default"), (16, "llvmpipe only"), (64, "default"), (64, "llvmpipe only")]):
+            server = start_server(work / "data", work, port,
+                                  () if policy == "default" else ("--software-cpu-tiles-from", "0"))
+            paths = work / f"uncached-{seed}.txt"
+            paths.write_text(
+                "\n".join(tile_paths(study, width, height, 3000, [1, 2, 4, 8], 2 + seed)) + "\n")
+            get(f"{base}/iiif/3/{study}/0,0,256,256/64,/0/default.jpg")  # open the study first
+            cold[(connections, policy)] = wrk(port, paths, connections, a.seconds, work)
+            stop(server)
         nginx_port = free_port()
         nginx = start_nginx(files, nginx_port, work)
         peer = wrk(nginx_port, work / "cached.txt", 64, a.seconds, work)
@@ -179,9 +188,14 @@ def main():
               f"{os.cpu_count()} cores, wrk {a.seconds} s per run, load {os.getloadavg()[0]:.1f}\n")
         print("| run | req/s | p50 ms | p95 ms | p99 ms | errors | goal |\n|---|---|---|---|---|---|---|")
         row("cached tiles, 64 connections", ours, "≥ 2000 req/s, p99 ≤ 50 ms")
-        row("uncached tiles, 16 connections", cold, "p95 ≤ 150 ms")
+        for (connections, policy), result in cold.items():
+            goal = {16: "p95 ≤ 150 ms", 64: "p95 ≤ 400 ms"}[connections] if policy == "default" else ""
+            row(f"uncached tiles, {connections} connections, {policy}", result, goal)
         row("nginx, same files, 64 connections", peer, "")
         print(f"\nours / nginx (cached): {ours['rps'] / peer['rps']:.2f} (goal ≥ 0.5)")
+        for connections in (16, 64):
+            ratio = cold[(connections, "default")]["p95"] / cold[(connections, "llvmpipe only")]["p95"]
+            print(f"uncached p95 at {connections} connections, default / llvmpipe only: {ratio:.2f}")
         return 0
     finally:
         shutil.rmtree(work, ignore_errors=True)

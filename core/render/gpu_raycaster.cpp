@@ -509,7 +509,6 @@ void GpuRayCaster::upload(PreparedScene& scene) {
   impl_->skip_valid = false;
   impl_->upload_volume(*scene.scene->ct);
   impl_->upload_gradient(scene.gradient());
-  scene.release_gradient();  // the GPU's copy serves every render; a CPU fallback recomputes it
   impl_->upload_camera_path(scene.scene->camera_path);
   impl_->upload_mesh(scene.scene->mesh);
 }
@@ -526,5 +525,10 @@ EndoluminalImage GpuRayCaster::render_endoluminal(PreparedScene& scene,
 }
 
 const std::string& GpuRayCaster::device() const { return impl_->device; }
+
+bool GpuRayCaster::software() const {
+  return impl_->device.find("llvmpipe") != std::string::npos ||
+         impl_->device.find("softpipe") != std::string::npos;
+}
 
 }  // namespace colonflat::render::detail

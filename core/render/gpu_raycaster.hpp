@@ -20,9 +20,9 @@ class GpuRayCaster {
   GpuRayCaster(const GpuRayCaster&) = delete;
   GpuRayCaster& operator=(const GpuRayCaster&) = delete;
 
-  /// Uploads the scene's CT and its smooth gradient (3D textures; the gradient is then released
-  /// from `scene`), mesh (vertex buffers) and camera path (buffer texture), replacing the
-  /// previous scene's. Throws Error if the GPU cannot hold them.
+  /// Uploads the scene's CT and its smooth gradient (3D textures), mesh (vertex buffers) and
+  /// camera path (buffer texture), replacing the previous scene's. Throws Error if the GPU
+  /// cannot hold them.
   void upload(PreparedScene& scene);
   /// The scene must be the one uploaded, the request validated. Throw Error on a GL failure.
   RgbaImage render_flat(PreparedScene& scene, const FlatRequest& request);
@@ -30,6 +30,8 @@ class GpuRayCaster {
 
   /// "OpenGL 4.5 (Core Profile) Mesa 22.3.6, llvmpipe (LLVM 15.0.6, 256 bits), Mesa surfaceless"
   [[nodiscard]] const std::string& device() const;
+  /// Whether the GL renderer rasterises in software (llvmpipe, softpipe).
+  [[nodiscard]] bool software() const;
 
  private:
   struct Impl;

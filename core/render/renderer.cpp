@@ -59,6 +59,16 @@ struct Renderer::Impl {
                    why.c_str());
   }
 
+  // Whether coarse flat requests go to the CPU ray caster (a software GPU, the option on).
+  [[nodiscard]] bool coarse_on_cpu() const {
+    return gpu && gpu->software() && options.software_cpu_from_mm_per_pixel > 0;
+  }
+
+  // The larger side of a flat request's pixel, mm.
+  static double flat_pixel_mm(const FlatRequest& r) {
+    return std::max((r.u1 - r.u0) / r.width, (r.v1 - r.v0) / r.height);
+  }
+
   detail::PreparedScene& current_scene() {
     if (!scene) throw Error("render: no scene set (call Renderer::set_scene first)");
     return *scene;
@@ -101,6 +111,8 @@ void Renderer::set_scene(std::shared_ptr<const RenderScene> scene) {
   if (impl_->gpu) {
     try {
       impl_->gpu->upload(*prepared);
+      // The CPU ray caster needs the gradient only if it draws the coarse tiles.
+      if (!impl_->coarse_on_cpu()) prepared->release_gradient();
     } catch (const Error& e) {
       impl_->fall_back(std::string("the GPU cannot hold the scene: ") + e.what());
     }
@@ -112,6 +124,9 @@ RgbaImage Renderer::render_flat(const FlatRequest& request) {
   std::lock_guard lock(impl_->mutex);
   detail::PreparedScene& scene = impl_->current_scene();
   validate_flat_request(*scene.scene, request, impl_->options.limits);
+  if (impl_->coarse_on_cpu() &&
+      Impl::flat_pixel_mm(request) >= impl_->options.software_cpu_from_mm_per_pixel)
+    return detail::cpu_render_flat(scene, request);
   return impl_->render([&] { return impl_->gpu->render_flat(scene, request); },
                        [&] { return detail::cpu_render_flat(scene, request); });
 }

@@ -33,6 +33,12 @@ struct RendererOptions {
   /// (bounds the FBO and per-draw memory; results do not depend on it).
   int max_chunk_px = 2048;
   bool log_to_stderr = true;  ///< the fallback notice
+  /// On a software rasteriser (llvmpipe), flat requests of at least this many mm a pixel run on
+  /// the CPU ray caster instead: llvmpipe's time per 256² tile grows from 8 ms at CT resolution
+  /// to 60–80 ms at the colon's width, the CPU ray caster's stays at 16–20 ms (same image to
+  /// ±1 grey level; docs/BENCHMARKS.md). 0 turns it off (tests holding the GPU to the CPU do).
+  /// A hardware GPU is always used.
+  double software_cpu_from_mm_per_pixel = 0.2;
 };
 
 /// Thread-safe: calls are serialised (llvmpipe already spreads one draw over all cores; run

@@ -79,6 +79,10 @@ Command add_serve_command(CLI::App& app) {
   cmd->add_option("--import-root", *import_root, "Directory JSON {\"path\"} imports may read from");
   cmd->add_option("--workers", config->job_workers, "Concurrent precompute jobs (default 1)");
   cmd->add_option("--backend", config->render_backend, "Renderer: auto (default), gpu or cpu");
+  cmd->add_option("--software-cpu-tiles-from", config->software_cpu_tiles_from_mm,
+                  "On a software GPU (llvmpipe), tiles of at least this many mm a pixel render on "
+                  "the CPU ray caster, 3x faster there (default 0.2; 0: never)")
+      ->check(CLI::Range(0.0, 1000.0));
   cmd->add_option("--read-token", config->read_tokens,
                   "Bearer token allowed to view (repeatable; also $COLONFLAT_READ_TOKENS)");
   cmd->add_option(

@@ -24,6 +24,9 @@ struct ServiceConfig {
   int keep_alive_timeout_s = 2;
   int64_t max_upload_bytes = int64_t(2) << 30;
   std::string render_backend = "auto";  ///< auto | gpu | cpu
+  /// render::RendererOptions::software_cpu_from_mm_per_pixel: on llvmpipe, tiles this coarse
+  /// (mm a pixel) or coarser render on the CPU ray caster; 0: never.
+  double software_cpu_tiles_from_mm = 0.2;
   /// Bearer tokens (read: viewing; write: also uploads, deletes). None: loopback clients only.
   std::vector<std::string> read_tokens, write_tokens;
   size_t tile_cache_bytes = size_t(256) << 20;

@@ -94,6 +94,7 @@ TEST_P(EndoluminalBothBackends, FoldHidesTheBumpBehindIt) {
   CylinderSpec open = kSpec;
   open.fold = false;
   render::RendererOptions options;
+  options.software_cpu_from_mm_per_pixel = 0;  // hold the GPU path itself to the CPU
   options.backend = GetParam();
   render::Renderer unfolded(options);
   unfolded.set_scene(make_cylinder_scene(open));

@@ -181,6 +181,7 @@ TEST(FlatRender, ChunkedDrawsAreSeamless) {
   render::Renderer& whole = cylinder_renderer(Backend::kAuto);
   COLONFLAT_REQUIRE_GPU(whole);
   render::RendererOptions options;
+  options.software_cpu_from_mm_per_pixel = 0;  // hold the GPU path itself to the CPU
   options.max_chunk_px = 64;
   render::Renderer chunked(options);
   chunked.set_scene(make_cylinder_scene());

@@ -30,6 +30,7 @@ render::Renderer& tube_renderer(Backend backend) {
   static auto scene = make_smooth_tube_scene(tube());
   auto make = [](Backend b) {
     render::RendererOptions options;
+    options.software_cpu_from_mm_per_pixel = 0;  // hold the GPU path itself to the CPU
     options.backend = b;
     auto r = std::make_unique<render::Renderer>(options);
     r->set_scene(scene);
@@ -123,6 +124,7 @@ TEST(TubeFidelityNoisy, SmoothReconstructionIsNoRougherOnANoisyTube) {
   spec.noise_hu = 20;
   auto scene = make_smooth_tube_scene(spec);
   render::RendererOptions options;
+  options.software_cpu_from_mm_per_pixel = 0;  // hold the GPU path itself to the CPU
   options.backend = Backend::kCpu;
   render::Renderer r(options);
   r.set_scene(scene);

@@ -180,6 +180,7 @@ INSTANTIATE_TEST_SUITE_P(Backends, RendererGuards, ::testing::Values(Backend::kC
 
 TEST(RenderRequest, RendererWithoutSceneRefuses) {
   render::RendererOptions options;
+  options.software_cpu_from_mm_per_pixel = 0;  // hold the GPU path itself to the CPU
   options.backend = Backend::kCpu;
   render::Renderer r(options);
   EXPECT_THROW((void)r.render_flat(good_flat()), Error);

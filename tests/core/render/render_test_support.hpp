@@ -150,6 +150,7 @@ inline std::shared_ptr<const render::RenderScene> default_cylinder_scene() {
 inline render::Renderer& cylinder_renderer(render::Backend backend) {
   auto make = [](render::Backend b) {
     render::RendererOptions options;
+    options.software_cpu_from_mm_per_pixel = 0;  // hold the GPU path itself to the CPU
     options.backend = b;
     auto r = std::make_unique<render::Renderer>(options);
     r->set_scene(default_cylinder_scene());

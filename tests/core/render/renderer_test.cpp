@@ -29,6 +29,7 @@ FlatRequest small_flat() {
 
 TEST(Renderer, FallsBackToTheCpuAndSaysWhy) {
   render::RendererOptions options;
+  options.software_cpu_from_mm_per_pixel = 0;  // hold the GPU path itself to the CPU
   options.shader_dir = "/nonexistent/colonflat-shaders";
   ::testing::internal::CaptureStderr();
   render::Renderer r(options);
@@ -45,6 +46,7 @@ TEST(Renderer, FallsBackToTheCpuAndSaysWhy) {
 
 TEST(Renderer, GpuOnlyThrowsWhenTheGpuCannotStart) {
   render::RendererOptions options;
+  options.software_cpu_from_mm_per_pixel = 0;  // hold the GPU path itself to the CPU
   options.backend = Backend::kGpu;
   options.shader_dir = "/nonexistent/colonflat-shaders";
   EXPECT_THROW(render::Renderer r(options), Error);
@@ -86,6 +88,7 @@ TEST(Renderer, RendersFromAnotherThread) {
 TEST(Renderer, SetSceneReplacesTheScene) {
   for (const Backend b : {Backend::kCpu, Backend::kAuto}) {
     render::RendererOptions options;
+    options.software_cpu_from_mm_per_pixel = 0;  // hold the GPU path itself to the CPU
     options.backend = b;
     render::Renderer r(options);
     if (b == Backend::kAuto) COLONFLAT_REQUIRE_GPU(r);

@@ -308,6 +308,7 @@ TEST_F(StudyViews, EndoluminalViewFacingAPolypShowsItAtTheCentre) {
 TEST_F(StudyViews, GpuAndCpuAgreeOnThePhantom) {
   render::RendererOptions gpu_options;
   gpu_options.backend = render::Backend::kGpu;
+  gpu_options.software_cpu_from_mm_per_pixel = 0;  // the GPU path itself
   std::unique_ptr<render::Renderer> gpu;
   try {
     gpu = std::make_unique<render::Renderer>(gpu_options);
