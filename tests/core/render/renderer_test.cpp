@@ -104,6 +104,26 @@ TEST(Renderer, SetSceneReplacesTheScene) {
   }
 }
 
+// On llvmpipe, coarse flat requests go to the CPU ray caster and fine ones stay on the GPU: the
+// default renderer's coarse tile is the CPU's, byte for byte, and its fine tile the GPU's.
+TEST(Renderer, CoarseTilesOfASoftwareGpuRenderOnTheCpu) {
+  render::Renderer r;  // the default policy
+  COLONFLAT_REQUIRE_GPU(r);
+  if (r.device().find("llvmpipe") == std::string::npos) GTEST_SKIP() << "a hardware GPU";
+  r.set_scene(default_cylinder_scene());
+  FlatRequest coarse = small_flat(), fine = small_flat();
+  coarse.u0 = 0, coarse.u1 = 60, coarse.v0 = 10, coarse.v1 = 70, coarse.width = coarse.height = 64;
+  fine.u0 = 10, fine.u1 = 14, fine.v0 = 20, fine.v1 = 24, fine.width = fine.height = 64;
+  ASSERT_GE((coarse.u1 - coarse.u0) / coarse.width,
+            render::RendererOptions{}.software_cpu_from_mm_per_pixel);
+  EXPECT_EQ(r.render_flat(coarse).pixels,
+            cylinder_renderer(Backend::kCpu).render_flat(coarse).pixels);
+  EXPECT_EQ(r.render_flat(fine).pixels, cylinder_renderer(Backend::kAuto).render_flat(fine).pixels);
+  // The two ray casters differ at all (else the test above proves nothing) but only slightly.
+  const render::RgbaImage cpu_fine = cylinder_renderer(Backend::kCpu).render_flat(fine);
+  EXPECT_GE(psnr(r.render_flat(fine), cpu_fine), 35.0);
+}
+
 TEST(Renderer, OneOffFunctionsMatchTheRenderer) {
   const auto scene = make_cylinder_scene();
   const render::RgbaImage once = render::render_flat(*scene, small_flat(), Backend::kCpu);
