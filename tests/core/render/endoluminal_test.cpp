@@ -137,10 +137,7 @@ TEST_P(EndoluminalBothBackends, MarksTheTarget) {
             std::vector<uint8_t>(plain.image.at(100, 100), plain.image.at(100, 100) + 4));
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, EndoluminalBothBackends,
-                         ::testing::Values(Backend::kCpu, Backend::kAuto), [](const auto& info) {
-                           return info.param == Backend::kCpu ? "Cpu" : "Gpu";
-                         });
+INSTANTIATE_TEST_SUITE_P(Backends, EndoluminalBothBackends, kBothBackends, backend_name);
 
 TEST(Endoluminal, GpuMatchesCpuInEveryMode) {
   render::Renderer& gpu = cylinder_renderer(Backend::kAuto);

@@ -110,10 +110,7 @@ TEST_P(FlatBandBothBackends, BandRendersEqualTheirTwinsPixelForPixel) {
   EXPECT_EQ(dark, 0) << "the band shows wall everywhere";
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, FlatBandBothBackends,
-                         ::testing::Values(Backend::kCpu, Backend::kAuto), [](const auto& info) {
-                           return info.param == Backend::kCpu ? "Cpu" : "Gpu";
-                         });
+INSTANTIATE_TEST_SUITE_P(Backends, FlatBandBothBackends, kBothBackends, backend_name);
 
 // The whole image, band included, still agrees between the GPU and the CPU reference.
 TEST(FlatBand, GpuMatchesCpuAcrossTheCut) {

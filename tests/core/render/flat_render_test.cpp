@@ -150,10 +150,7 @@ TEST_P(FlatRenderBothBackends, CurvatureModeMarksPolypsConvex) {
   EXPECT_GT(int(wall[2]), int(wall[0])) << "the inside of a tube is concave: blue-ish";
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, FlatRenderBothBackends,
-                         ::testing::Values(Backend::kCpu, Backend::kAuto), [](const auto& info) {
-                           return info.param == Backend::kCpu ? "Cpu" : "Gpu";
-                         });
+INSTANTIATE_TEST_SUITE_P(Backends, FlatRenderBothBackends, kBothBackends, backend_name);
 
 TEST(FlatRender, GpuMatchesCpuInEveryMode) {
   render::Renderer& gpu = cylinder_renderer(Backend::kAuto);

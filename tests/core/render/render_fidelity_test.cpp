@@ -111,11 +111,7 @@ TEST_P(TubeFidelity, EndoluminalViewOfASmoothTubeHasNoTerraces) {
   EXPECT_GT(before.residual_percent, 2 * after.residual_percent);
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, TubeFidelity, ::testing::Values(Backend::kCpu, Backend::kAuto),
-                         [](const auto& info) {
-                           return info.param == Backend::kCpu ? std::string("Cpu")
-                                                              : std::string("Gpu");
-                         });
+INSTANTIATE_TEST_SUITE_P(Backends, TubeFidelity, kBothBackends, backend_name);
 
 // With CT noise (20 HU), the image is not smooth, but the smooth reconstruction must not make it
 // rougher than the trilinear one did: the numbers are printed for docs/BENCHMARKS.md.

@@ -173,10 +173,7 @@ TEST_P(RendererGuards, RejectBadRequestsBeforeRendering) {
   EXPECT_EQ(r.backend(), before);
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, RendererGuards, ::testing::Values(Backend::kCpu, Backend::kAuto),
-                         [](const auto& info) {
-                           return info.param == Backend::kCpu ? "Cpu" : "Gpu";
-                         });
+INSTANTIATE_TEST_SUITE_P(Backends, RendererGuards, kBothBackends, backend_name);
 
 TEST(RenderRequest, RendererWithoutSceneRefuses) {
   render::RendererOptions options;

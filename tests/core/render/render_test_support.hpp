@@ -267,6 +267,13 @@ inline void dump_image(const std::string& name, const render::RgbaImage& image) 
       .write(reinterpret_cast<const char*>(png.data()), std::streamsize(png.size()));
 }
 
+/// Both backends as a test parameter, named Cpu and Gpu:
+/// INSTANTIATE_TEST_SUITE_P(Backends, Suite, kBothBackends, backend_name).
+inline const auto kBothBackends = ::testing::Values(render::Backend::kCpu, render::Backend::kAuto);
+inline std::string backend_name(const ::testing::TestParamInfo<render::Backend>& info) {
+  return info.param == render::Backend::kCpu ? "Cpu" : "Gpu";
+}
+
 #define COLONFLAT_REQUIRE_GPU(renderer)                           \
   if ((renderer).backend() != ::colonflat::render::Backend::kGpu) \
   GTEST_SKIP() << "no GPU (EGL) renderer in this environment: " << (renderer).fallback_reason()
