@@ -235,23 +235,57 @@ DepthBuffer rasterize(const Faces& faces, const std::vector<ScreenVertex>& sv, i
   return buffer;
 }
 
-float face_light(const Points3f& vertices, const Faces& faces, int32_t f,
-                 const Eigen::Vector3d& back) {
+// Unit normal of face f, turned towards the viewer (the lighting is two-sided, and the faces may
+// have either orientation).
+Eigen::Vector3d facing_normal(const Points3f& vertices, const Faces& faces, Eigen::Index f,
+                              const Eigen::Vector3d& back) {
   const Eigen::Vector3d p0 = vertices.row(faces(f, 0)).transpose().cast<double>();
   const Eigen::Vector3d p1 = vertices.row(faces(f, 1)).transpose().cast<double>();
   const Eigen::Vector3d p2 = vertices.row(faces(f, 2)).transpose().cast<double>();
-  const Eigen::Vector3d n = (p1 - p0).cross(p2 - p0).normalized();
-  return kAmbient + kDiffuse * float(std::abs(n.dot(back)));  // two-sided
+  const Eigen::Vector3d n = (p1 - p0).cross(p2 - p0);  // |n| = twice the area: area weights
+  return n.dot(back) < 0 ? Eigen::Vector3d(-n) : n;
 }
 
-void shade(const Points3f& vertices, const Faces& faces, const DepthBuffer& buffer,
-           const Eigen::Vector3d& back, RgbaImage& image) {
+// Per vertex, the area-weighted mean of its faces' viewer-facing normals: shading interpolates
+// them across each face (Phong), so the wall's triangles and the voxel steps its mesh still
+// carries do not show as facets.
+std::vector<Eigen::Vector3d> vertex_normals(const Points3f& vertices, const Faces& faces,
+                                            const Eigen::Vector3d& back) {
+  std::vector<Eigen::Vector3d> n(size_t(vertices.rows()), Eigen::Vector3d::Zero());
+  for (Eigen::Index f = 0; f < faces.rows(); ++f) {
+    const Eigen::Vector3d fn = facing_normal(vertices, faces, f, back);
+    for (int j = 0; j < 3; ++j) n[size_t(faces(f, j))] += fn;
+  }
+  for (auto& v : n) v = v.norm() > 0 ? Eigen::Vector3d(v.normalized()) : back;
+  return n;
+}
+
+// The light at pixel (x, y) of face f: the vertex normals interpolated at the pixel centre.
+float pixel_light(const std::vector<ScreenVertex>& sv, const Faces& faces,
+                  const std::vector<Eigen::Vector3d>& normals, int32_t f, int x, int y,
+                  const Eigen::Vector3d& back) {
+  const auto [ia, ib, ic] = sorted_face(faces, f);
+  const double px = x + 0.5, py = y + 0.5;
+  const double wa = edge(sv, ib, ic, px, py), wb = edge(sv, ic, ia, px, py),
+               wc = edge(sv, ia, ib, px, py);
+  const double sum = wa + wb + wc;
+  const Eigen::Vector3d n =
+      std::abs(sum) > 1e-12 ? Eigen::Vector3d(wa * normals[size_t(ia)] + wb * normals[size_t(ib)] +
+                                              wc * normals[size_t(ic)])
+                            : normals[size_t(ia)];
+  const double len = n.norm();
+  return kAmbient + kDiffuse * float(len > 0 ? std::abs(n.dot(back)) / len : 1.0);
+}
+
+void shade(const Points3f& vertices, const Faces& faces, const std::vector<ScreenVertex>& sv,
+           const DepthBuffer& buffer, const Eigen::Vector3d& back, RgbaImage& image) {
+  const std::vector<Eigen::Vector3d> normals = vertex_normals(vertices, faces, back);
 #pragma omp parallel for schedule(static)
   for (int y = 0; y < image.height; ++y)
     for (int x = 0; x < image.width; ++x) {
       const int32_t f = buffer.face[buffer.index(x, y)];
       if (f < 0) continue;  // stays transparent
-      const float light = face_light(vertices, faces, f, back);
+      const float light = pixel_light(sv, faces, normals, f, x, y, back);
       uint8_t* p = image.at(x, y);
       for (int c = 0; c < 3; ++c) p[c] = uint8_t(std::lround(255.0f * kTissueRgb[c] * light));
       p[3] = 255;
@@ -370,7 +404,7 @@ RgbaImage render_overview(const Points3f& vertices, const Faces& faces,
   const std::vector<ScreenVertex> sv = project_vertices(vertices, t);
   const DepthBuffer buffer = rasterize(faces, sv, request.width, request.height);
   RgbaImage image(request.width, request.height);
-  shade(vertices, faces, buffer, t.back, image);
+  shade(vertices, faces, sv, buffer, t.back, image);
   const Surface surface{sv, faces, buffer};
   draw_polyline(request.centerline_lps, t, surface, {kCenterlineRgb, 0.5, false}, image);
   draw_polyline(request.cut_lps, t, surface, {kCutRgb, 1.0, true}, image);

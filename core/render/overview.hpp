@@ -41,9 +41,11 @@ struct OverviewRequest {
 /// Renders the triangle mesh (vertices #V × 3, LPS mm; faces #F × 3 vertex indices, either
 /// orientation, no connectivity required) with the projection above. Each pixel whose centre
 /// a face covers takes the nearest face's colour: tissue pink (0.87, 0.58, 0.50) ·
-/// (0.3 + 0.7 · |n · back|), n the face's unit normal (two-sided Lambert under a headlight), alpha
-/// 255. Pixels no face covers are transparent (0, 0, 0, 0). Marks follow in the order
-/// centerline, cut, location, projected with the same transform (overview_pixel).
+/// (0.3 + 0.7 · |n · back|), n the unit normal at the pixel interpolated from the vertices'
+/// normals (each the area-weighted mean of its faces' normals turned towards the viewer:
+/// two-sided Lambert under a headlight, smooth across faces), alpha 255. Pixels no face covers are
+/// transparent (0, 0, 0, 0). Marks follow in the order centerline, cut, location, projected with
+/// the same transform (overview_pixel).
 ///
 /// Throws InvalidInputError for no vertices or no faces, a non-finite vertex or mark, a face
 /// index outside [0, #V), width or height outside [1, 4096], a view or up direction that is

@@ -192,6 +192,24 @@ TEST(OverviewOcclusion, OnlyTheNearerSphereIsVisible) {
   EXPECT_EQ(draw(join(a, b), from_back).pixels, draw(b, from_back).pixels);
 }
 
+// A coarse mesh of a smooth surface shades smooth: on a sphere of only 12 × 24 facets (15° each,
+// where one normal per face would be off by up to 7.5°: ~14 grey levels), the interpolated vertex
+// normals give the sphere's own shading, n·back = √(1 − ρ²), to within 3 grey levels.
+TEST(OverviewShading, CoarseFacetsShadeAsTheSmoothSurface) {
+  const Mesh m = uv_sphere({0, 0, 0}, 20, 12, 24);
+  const OverviewRequest r = sized(400, 400);
+  const RgbaImage im = draw(m, r);
+  dump_image("overview_coarse_sphere", im);
+  double worst = 0;
+  for (int y = 0; y < 400; y += 7)
+    for (int x = 0; x < 400; x += 7) {
+      const double rho = std::hypot(x + 0.5 - 200, y + 0.5 - 200) / 180;
+      if (rho > 0.8) continue;  // near the rim the polygon's silhouette departs from the disk
+      worst = std::max(worst, std::abs(luma(im, x, y) - shaded_luma(std::sqrt(1 - rho * rho))));
+    }
+  EXPECT_LT(worst, 3.0);
+}
+
 TEST(OverviewShading, TwoSidedAndIndependentOfFaceOrientation) {
   Mesh m = uv_sphere({1, 2, 3}, 15, 32, 64);
   const OverviewRequest r = sized(128, 160);
