@@ -41,8 +41,9 @@ struct RendererOptions {
   double software_cpu_from_mm_per_pixel = 0.2;
 };
 
-/// Thread-safe: calls are serialised (llvmpipe already spreads one draw over all cores; run
-/// one Renderer per GPU for more). Any thread may call; the context is bound per call.
+/// Thread-safe: calls are serialised (run one Renderer per GPU for more). llvmpipe spreads a
+/// large draw over all cores, but a 256² tile keeps about one core busy (docs/BENCHMARKS.md,
+/// issue 13). Any thread may call; the context is bound per call.
 class Renderer {
  public:
   /// Starts EGL and compiles the shaders (kAuto, kGpu). kGpu throws Error if that fails.
