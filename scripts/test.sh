@@ -13,7 +13,10 @@ if [[ "${COLONFLAT_SKIP_SANITIZERS:-0}" != 1 ]]; then
   # OpenImageIO's PNG reader leaks one error string on a corrupt file (see the file): not ours.
   export LSAN_OPTIONS=suppressions=$PWD/tests/core/render/lsan.supp
   # LeakSanitizer's exit-time scan now and then crashes in its own tracer ("Tracer caught signal
-  # 11") while llvmpipe's worker threads wind down, after the test itself passed: a test that
-  # fails is run once more, and fails the suite only if it fails again.
-  ctest --test-dir build-asan --output-on-failure -j "$(nproc)" -L unit --repeat until-pass:2
+  # 11") while llvmpipe's worker threads wind down, after the test itself passed — only while
+  # other tests load the machine (0 of 8 serial runs, 2 of 2 in a parallel pass): a test that
+  # fails is run once more, then the ones still failing up to three times alone, and they fail
+  # the suite only if they fail every time.
+  ctest --test-dir build-asan --output-on-failure -j "$(nproc)" -L unit --repeat until-pass:2 ||
+    ctest --test-dir build-asan --output-on-failure -L unit --rerun-failed --repeat until-pass:3
 fi
