@@ -131,16 +131,12 @@ TEST(FlatBand, GpuMatchesCpuAcrossTheCut) {
 TEST(FlatBand, ChunkedDrawsAcrossTheCutAreSeamless) {
   render::Renderer& whole = cylinder_renderer(Backend::kAuto);
   COLONFLAT_REQUIRE_GPU(whole);
-  render::RendererOptions options;
-  options.software_cpu_from_mm_per_pixel = 0;  // hold the GPU path itself to the CPU
-  options.max_chunk_px = 64;
-  render::Renderer chunked(options);
-  chunked.set_scene(make_cylinder_scene());
+  const auto chunked = chunked_cylinder_renderer(64);
   const double b = flat_band_mm(kW);
   FlatRequest req;
   req.u0 = -b, req.u1 = kW + b, req.v0 = 0, req.v1 = kH;
   req.width = 150, req.height = 190;  // 3 × 3 chunks, the first and last across the cut
-  EXPECT_GE(psnr(whole.render_flat(req), chunked.render_flat(req)), 50.0);
+  EXPECT_GE(psnr(whole.render_flat(req), chunked->render_flat(req)), 50.0);
 }
 
 TEST(FlatBand, RegionsBeyondAPeriodAreRefused) {

@@ -177,17 +177,13 @@ TEST(FlatRender, GpuMatchesCpuInEveryMode) {
 TEST(FlatRender, ChunkedDrawsAreSeamless) {
   render::Renderer& whole = cylinder_renderer(Backend::kAuto);
   COLONFLAT_REQUIRE_GPU(whole);
-  render::RendererOptions options;
-  options.software_cpu_from_mm_per_pixel = 0;  // hold the GPU path itself to the CPU
-  options.max_chunk_px = 64;
-  render::Renderer chunked(options);
-  chunked.set_scene(make_cylinder_scene());
+  const auto chunked = chunked_cylinder_renderer(64);
   FlatRequest req;
   req.u1 = kW;
   req.v1 = kH;
   req.width = 150;  // 3 × 3 chunks, the last ones partial
   req.height = 190;
-  const RgbaImage a = whole.render_flat(req), b = chunked.render_flat(req);
+  const RgbaImage a = whole.render_flat(req), b = chunked->render_flat(req);
   EXPECT_GE(psnr(a, b), 50.0);
 }
 

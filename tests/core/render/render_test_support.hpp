@@ -164,6 +164,17 @@ inline render::Renderer& cylinder_renderer(render::Backend backend) {
   return *gpu;
 }
 
+/// A GPU (kAuto) renderer on a fresh default cylinder scene that draws in chunks of at most
+/// chunk_px pixels a side, the GPU path itself (no coarse tiles on the CPU).
+inline std::unique_ptr<render::Renderer> chunked_cylinder_renderer(int chunk_px) {
+  render::RendererOptions options;
+  options.software_cpu_from_mm_per_pixel = 0;
+  options.max_chunk_px = chunk_px;
+  auto r = std::make_unique<render::Renderer>(options);
+  r->set_scene(make_cylinder_scene());
+  return r;
+}
+
 // --- image measures ---------------------------------------------------------------------------
 
 inline double luma(const render::RgbaImage& im, int x, int y) {
