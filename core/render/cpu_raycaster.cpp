@@ -27,9 +27,9 @@ Vec3 transform_point(const Eigen::Matrix4f& m, const Vec3& p) {
   return m.topLeftCorner<3, 3>() * p + m.topRightCorner<3, 1>();
 }
 
-// The gradient texture when the smooth reconstruction is asked for (the caller computed it).
-const GradientVolume* gradient_of(const PreparedScene& scene, const ShadeUniforms& u) {
-  return u.reconstruction == 1 ? scene.gradient_volume.get() : nullptr;
+// The gradient texture the smooth reconstruction reads (computed on first use), or none.
+const GradientVolume* gradient_for(PreparedScene& scene, const ShadeUniforms& u) {
+  return u.reconstruction == 1 ? &scene.gradient() : nullptr;
 }
 
 // raycast_common.glsl
@@ -43,29 +43,36 @@ class CommonShader {
         axes_(u.lps_to_tex.topLeftCorner<3, 3>()) {}
 
   // Trilinear as GL filters a texture with a border: texel coordinate tc · size − ½, the eight
-  // texels around it, each one outside the volume reading the border value.
-  [[nodiscard]] float hu_tex(const Vec3& tc) const {
+  // texels around it (corners(i, j, k, c) fills c[8], x fastest, reading `border` outside the
+  // volume), or `border` where tc lies a whole texel outside. Both textures filter this way.
+  template <typename T, typename Corners>
+  [[nodiscard]] T trilinear(const Vec3& tc, const T& border, Corners&& corners) const {
     const float x = tc.x() * float(n_[0]) - 0.5f, y = tc.y() * float(n_[1]) - 0.5f,
                 z = tc.z() * float(n_[2]) - 0.5f;
     if (!(x > -1.0f && y > -1.0f && z > -1.0f && x < float(n_[0]) && y < float(n_[1]) &&
           z < float(n_[2])))
-      return kBorderHu;  // also catches NaN
+      return border;  // also catches NaN
     const float fx = std::floor(x), fy = std::floor(y), fz = std::floor(z);
-    const int i = int(fx), j = int(fy), k = int(fz);
     const float wx = x - fx, wy = y - fy, wz = z - fz;
-    float c[8];
-    if (i >= 0 && j >= 0 && k >= 0 && i + 1 < n_[0] && j + 1 < n_[1] && k + 1 < n_[2]) {
-      const size_t sy = size_t(n_[0]), sz = sy * size_t(n_[1]);
-      const int16_t* p = data_ + size_t(k) * sz + size_t(j) * sy + size_t(i);
-      c[0] = p[0], c[1] = p[1], c[2] = p[sy], c[3] = p[sy + 1];
-      c[4] = p[sz], c[5] = p[sz + 1], c[6] = p[sz + sy], c[7] = p[sz + sy + 1];
-    } else {
+    T c[8];
+    corners(int(fx), int(fy), int(fz), c);
+    const T x00 = mix(c[0], c[1], wx), x10 = mix(c[2], c[3], wx);
+    const T x01 = mix(c[4], c[5], wx), x11 = mix(c[6], c[7], wx);
+    return mix(mix(x00, x10, wy), mix(x01, x11, wy), wz);
+  }
+
+  [[nodiscard]] float hu_tex(const Vec3& tc) const {
+    return trilinear(tc, kBorderHu, [this](int i, int j, int k, float(&c)[8]) {
+      if (i >= 0 && j >= 0 && k >= 0 && i + 1 < n_[0] && j + 1 < n_[1] && k + 1 < n_[2]) {
+        const size_t sy = size_t(n_[0]), sz = sy * size_t(n_[1]);
+        const int16_t* p = data_ + size_t(k) * sz + size_t(j) * sy + size_t(i);
+        c[0] = p[0], c[1] = p[1], c[2] = p[sy], c[3] = p[sy + 1];
+        c[4] = p[sz], c[5] = p[sz + 1], c[6] = p[sz + sy], c[7] = p[sz + sy + 1];
+        return;
+      }
       for (int corner = 0; corner < 8; ++corner)
         c[corner] = texel(i + (corner & 1), j + (corner >> 1 & 1), k + (corner >> 2 & 1));
-    }
-    const float x00 = mix(c[0], c[1], wx), x10 = mix(c[2], c[3], wx);
-    const float x01 = mix(c[4], c[5], wx), x11 = mix(c[6], c[7], wx);
-    return mix(mix(x00, x10, wy), mix(x01, x11, wy), wz);
+    });
   }
 
   [[nodiscard]] Vec3 tex_axis(int a, float h) const { return axes_.col(a) * h; }
@@ -74,21 +81,10 @@ class CommonShader {
 
   // The precomputed gradient texture, filtered as GL filters RGBA8_SNORM with a zero border.
   [[nodiscard]] Vec3 smooth_gradient(const Vec3& tc) const {
-    const float x = tc.x() * float(n_[0]) - 0.5f, y = tc.y() * float(n_[1]) - 0.5f,
-                z = tc.z() * float(n_[2]) - 0.5f;
-    if (!(x > -1.0f && y > -1.0f && z > -1.0f && x < float(n_[0]) && y < float(n_[1]) &&
-          z < float(n_[2])))
-      return Vec3::Zero();
-    const float fx = std::floor(x), fy = std::floor(y), fz = std::floor(z);
-    const int i = int(fx), j = int(fy), k = int(fz);
-    const float w[3] = {x - fx, y - fy, z - fz};
-    Vec3 sum = Vec3::Zero();
-    for (int c = 0; c < 8; ++c) {
-      const int a = c & 1, b = c >> 1 & 1, d = c >> 2 & 1;
-      const float weight = (a ? w[0] : 1 - w[0]) * (b ? w[1] : 1 - w[1]) * (d ? w[2] : 1 - w[2]);
-      sum += weight * gradient_texel(i + a, j + b, k + d);
-    }
-    return sum;
+    return trilinear(tc, Vec3(Vec3::Zero()), [this](int i, int j, int k, Vec3(&c)[8]) {
+      for (int corner = 0; corner < 8; ++corner)
+        c[corner] = gradient_texel(i + (corner & 1), j + (corner >> 1 & 1), k + (corner >> 2 & 1));
+    });
   }
 
   [[nodiscard]] Vec3 gradient(const Vec3& tc, float h) const {
@@ -239,8 +235,8 @@ class CommonShader {
 // flat_tile.frag.glsl
 class FlatShader : public CommonShader {
  public:
-  FlatShader(const PreparedScene& scene, const ShadeUniforms& su, const FlatUniforms& fu)
-      : CommonShader(*scene.scene->ct, gradient_of(scene, su), su),
+  FlatShader(PreparedScene& scene, const ShadeUniforms& su, const FlatUniforms& fu)
+      : CommonShader(*scene.scene->ct, gradient_for(scene, su), su),
         f_(fu),
         path_(scene.scene->camera_path) {}
 
@@ -297,9 +293,9 @@ class FlatShader : public CommonShader {
 // endoluminal.frag.glsl
 class EndoShader : public CommonShader {
  public:
-  EndoShader(const PreparedScene& scene, const std::vector<uint8_t>& skip, const ShadeUniforms& su,
+  EndoShader(PreparedScene& scene, const std::vector<uint8_t>& skip, const ShadeUniforms& su,
              const EndoUniforms& eu)
-      : CommonShader(*scene.scene->ct, gradient_of(scene, su), su),
+      : CommonShader(*scene.scene->ct, gradient_for(scene, su), su),
         e_(eu),
         skip_(skip),
         skip_dims_(scene.blocks.dims),
@@ -423,7 +419,6 @@ bool interpolate(const PreparedScene& ps, const Eigen::VectorXf* scalar, double 
 
 RgbaImage cpu_render_flat(PreparedScene& scene, const FlatRequest& request) {
   const ShadeUniforms su = make_shade_uniforms(scene, request.shading, request.mode);
-  if (su.reconstruction == 1) (void)scene.gradient();
   const FlatUniforms fu = make_flat_uniforms(scene, request);
   const Eigen::VectorXf* scalar = nullptr;
   if (request.mode == RenderMode::kDistortion)
@@ -448,7 +443,6 @@ RgbaImage cpu_render_flat(PreparedScene& scene, const FlatRequest& request) {
 
 EndoluminalImage cpu_render_endoluminal(PreparedScene& scene, const EndoluminalRequest& request) {
   const ShadeUniforms su = make_shade_uniforms(scene, request.shading, request.mode);
-  if (su.reconstruction == 1) (void)scene.gradient();
   const EndoUniforms eu = make_endo_uniforms(request);
   const EndoShader shader(scene, scene.skip_for(su.threshold), su, eu);
   EndoluminalImage out;
