@@ -204,6 +204,37 @@ void bench_tiles(render::Renderer& renderer, const render::RenderScene& scene, i
   row("flat tile 256² + WebP q90" + n, median(webp_s), px);
 }
 
+// The 256² tile's median per tile side on each renderer: llvmpipe (or the GPU) for every zoom,
+// the CPU ray caster, and the default policy (coarse tiles on the CPU on a software GPU).
+void bench_zooms(render::Renderer& default_renderer, std::shared_ptr<const render::RenderScene> scene,
+                 int count) {
+  render::RendererOptions gpu_only, cpu_only;
+  gpu_only.software_cpu_from_mm_per_pixel = 0;
+  cpu_only.backend = render::Backend::kCpu;
+  render::Renderer gpu(gpu_only), cpu(cpu_only);
+  gpu.set_scene(scene);
+  cpu.set_scene(scene);
+  render::Renderer* renderers[] = {&gpu, &cpu, &default_renderer};
+  const auto requests = tile_requests(*scene, std::max(10, count), render::RenderMode::kEndoluminal);
+  std::vector<Time> times[3][5];
+  for (int k = 0; k < 3; ++k) {
+    (void)renderers[k]->render_flat(requests[0]);
+    for (size_t i = 0; i < requests.size(); ++i)
+      times[k][i % 5].push_back(timed([&] { (void)renderers[k]->render_flat(requests[i]); }));
+  }
+  std::printf("\n| tile side | GPU path (%s) wall / CPU | CPU ray caster wall / CPU | default wall / CPU |\n"
+              "|---|---|---|---|\n", gpu.device().substr(0, 40).c_str());
+  for (int zoom = 0; zoom < 5; ++zoom) {
+    std::printf("| %d mm |", 8 << zoom);
+    for (auto& by_zoom : times) {
+      const Time t = median(by_zoom[zoom]);
+      std::printf(" %.1f / %.1f ms |", t.wall * 1e3, t.cpu * 1e3);
+    }
+    std::printf("\n");
+  }
+  std::printf("\n");
+}
+
 void bench_modes(render::Renderer& renderer, const render::RenderScene& scene, int count,
                  const std::string& label) {
   for (const render::RenderMode mode :
@@ -318,6 +349,7 @@ int main(int argc, char** argv) {
   row("renderer: EGL context + shader compile", context, 0);
   row("set_scene: indices + upload", timed([&] { gpu->set_scene(scene); }), 0);
   bench_tiles(*gpu, *scene, tiles);
+  bench_zooms(*gpu, scene, tiles);
   bench_modes(*gpu, *scene, std::max(5, tiles / 3), "");
   bench_full_image(*gpu, *scene);
   bench_endoluminal(*gpu, *scene, 10, "");

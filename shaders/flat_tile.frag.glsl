@@ -1,5 +1,6 @@
-// Flattened view: per pixel, the ray from the camera c(s) through the interpolated wall point p,
-// searched for the wall only around p (never from the camera, so that a fold in front of p
+// Flattened view, second pass (a full-viewport triangle): per pixel, the ray from the camera c(s)
+// through the wall point p that the first pass (flat_surface.frag.glsl) interpolated from the flat
+// mesh, searched for the wall only around p (never from the camera, so that a fold in front of p
 // cannot hide the wall behind it), then shaded. Mirrored by cpu_raycaster.cpp (flat_pixel).
 #include "raycast_common.glsl"
 
@@ -10,10 +11,10 @@ uniform float u_search_step;  // mm
 uniform int u_back_steps;     // steps to back up while the start is inside tissue
 uniform int u_forward_steps;  // steps from the start to search_forward beyond p
 uniform vec2 u_overlay_map;   // overlay -> (overlay - x) * y in [0, 1]
+uniform sampler2D u_surface;         // RGBA32F from the first pass: p (LPS mm), s (mm)
+uniform sampler2D u_surface_scalar;  // RG32F: overlay scalar, coverage (1: the mesh is here)
+uniform vec4 u_background;
 
-in vec3 v_p;
-in float v_s;
-in float v_scalar;
 layout(location = 0) out vec4 o_colour;
 
 vec3 camera_at(float s) {
@@ -51,12 +52,20 @@ float find_wall(vec3 tc0, vec3 tdir) {
 }
 
 void main() {
-  vec3 d = v_p - camera_at(v_s);
+  ivec2 pixel = ivec2(gl_FragCoord.xy);
+  vec2 scalar = texelFetch(u_surface_scalar, pixel, 0).xy;
+  if (scalar.y == 0.0) {  // no face of the mesh under this pixel
+    o_colour = u_background;
+    return;
+  }
+  vec4 surface = texelFetch(u_surface, pixel, 0);
+  vec3 p = surface.xyz;
+  vec3 d = p - camera_at(surface.w);
   float len = length(d);
   vec3 dir = len > 1e-4 ? d / len : vec3(0.0, 0.0, 1.0);  // a camera on the wall: any ray
-  vec3 tc0 = (u_lps_to_tex * vec4(v_p, 1.0)).xyz;
+  vec3 tc0 = (u_lps_to_tex * vec4(p, 1.0)).xyz;
   vec3 tdir = mat3(u_lps_to_tex) * dir;
   float t = find_wall(tc0, tdir);
-  float overlay = (v_scalar - u_overlay_map.x) * u_overlay_map.y;
+  float overlay = (scalar.x - u_overlay_map.x) * u_overlay_map.y;
   o_colour = vec4(wall_colour(tc0 + tdir * t, dir, tdir, overlay), 1.0);
 }

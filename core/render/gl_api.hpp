@@ -39,6 +39,7 @@ namespace colonflat::render::detail {
   X(PFNGLACTIVETEXTUREPROC, glActiveTexture)                       \
   X(PFNGLTEXPARAMETERIPROC, glTexParameteri)                       \
   X(PFNGLTEXPARAMETERFVPROC, glTexParameterfv)                     \
+  X(PFNGLTEXIMAGE2DPROC, glTexImage2D)                             \
   X(PFNGLTEXIMAGE3DPROC, glTexImage3D)                             \
   X(PFNGLTEXSUBIMAGE3DPROC, glTexSubImage3D)                       \
   X(PFNGLTEXBUFFERPROC, glTexBuffer)                               \
@@ -59,6 +60,7 @@ namespace colonflat::render::detail {
   X(PFNGLDELETEFRAMEBUFFERSPROC, glDeleteFramebuffers)             \
   X(PFNGLBINDFRAMEBUFFERPROC, glBindFramebuffer)                   \
   X(PFNGLFRAMEBUFFERRENDERBUFFERPROC, glFramebufferRenderbuffer)   \
+  X(PFNGLFRAMEBUFFERTEXTUREPROC, glFramebufferTexture)             \
   X(PFNGLCHECKFRAMEBUFFERSTATUSPROC, glCheckFramebufferStatus)     \
   X(PFNGLGENRENDERBUFFERSPROC, glGenRenderbuffers)                 \
   X(PFNGLDELETERENDERBUFFERSPROC, glDeleteRenderbuffers)           \

@@ -16,10 +16,26 @@
 namespace colonflat::render::detail {
 namespace {
 
-enum class View { kFlat, kEndoluminal };
+// The flat view draws in two passes: the mesh's interpolated wall points (kFlatSurface), then the
+// ray cast over the whole viewport (kFlat) — shaders/flat_surface.frag.glsl says why.
+enum class View { kFlatSurface, kFlat, kEndoluminal };
+
+// The vertex and fragment shader of each view.
+std::pair<const char*, const char*> shader_files(View view) {
+  switch (view) {
+    case View::kFlatSurface:
+      return {"flat_tile.vert.glsl", "flat_surface.frag.glsl"};
+    case View::kFlat:
+      return {"fullscreen.vert.glsl", "flat_tile.frag.glsl"};
+    case View::kEndoluminal:
+      break;
+  }
+  return {"fullscreen.vert.glsl", "endoluminal.frag.glsl"};
+}
 
 // Texture units, fixed per sampler.
-constexpr GLint kVolumeUnit = 0, kCameraUnit = 1, kSkipUnit = 2, kGradientUnit = 3;
+constexpr GLint kVolumeUnit = 0, kCameraUnit = 1, kSkipUnit = 2, kGradientUnit = 3,
+                kSurfaceUnit = 4, kSurfaceScalarUnit = 5;
 constexpr float kHuScale = 32767.0f;  // R16_SNORM: HU = texel · 32767
 
 struct Program {
@@ -68,6 +84,8 @@ struct GpuRayCaster::Impl {
   GLuint vertex_buffer = 0, index_buffer = 0, flat_vao = 0, empty_vao = 0;
   std::map<std::string, GLuint> scalar_buffers;
   GLuint fbo = 0, colour_rb = 0, depth_rb = 0;
+  // The flat view's first pass: p and s (RGBA32F), overlay scalar and coverage (RG32F).
+  GLuint surface_fbo = 0, surface_tex = 0, surface_scalar_tex = 0;
   int fbo_w = 0, fbo_h = 0;
   int camera_count = 0;
   bool skip_valid = false;
@@ -93,15 +111,17 @@ struct GpuRayCaster::Impl {
       ScopedCurrent current(context);
       for (auto& [key, p] : programs) gl.glDeleteProgram(p.id);
       for (auto& [name, b] : scalar_buffers) gl.glDeleteBuffers(1, &b);
-      const GLuint textures[] = {volume_tex, skip_tex, camera_tex, gradient_tex};
-      gl.glDeleteTextures(4, textures);
+      const GLuint textures[] = {volume_tex,  skip_tex,    camera_tex,
+                                 gradient_tex, surface_tex, surface_scalar_tex};
+      gl.glDeleteTextures(6, textures);
       const GLuint buffers[] = {camera_buffer, vertex_buffer, index_buffer};
       gl.glDeleteBuffers(3, buffers);
       const GLuint vaos[] = {flat_vao, empty_vao};
       gl.glDeleteVertexArrays(2, vaos);
       const GLuint rbs[] = {colour_rb, depth_rb};
       gl.glDeleteRenderbuffers(2, rbs);
-      gl.glDeleteFramebuffers(1, &fbo);
+      const GLuint fbos[] = {fbo, surface_fbo};
+      gl.glDeleteFramebuffers(2, fbos);
     } catch (const Error&) {  // the context is gone with its objects anyway
     }
   }
@@ -138,14 +158,16 @@ struct GpuRayCaster::Impl {
   }
 
   void create_objects() {
-    GLuint t[4], b[3], v[2];
-    gl.glGenTextures(4, t);
+    GLuint t[6], b[3], v[2], f[2];
+    gl.glGenTextures(6, t);
     volume_tex = t[0], skip_tex = t[1], camera_tex = t[2], gradient_tex = t[3];
+    surface_tex = t[4], surface_scalar_tex = t[5];
     gl.glGenBuffers(3, b);
     camera_buffer = b[0], vertex_buffer = b[1], index_buffer = b[2];
     gl.glGenVertexArrays(2, v);
     flat_vao = v[0], empty_vao = v[1];
-    gl.glGenFramebuffers(1, &fbo);
+    gl.glGenFramebuffers(2, f);
+    fbo = f[0], surface_fbo = f[1];
     GLuint rb[2];
     gl.glGenRenderbuffers(2, rb);
     colour_rb = rb[0], depth_rb = rb[1];
@@ -179,11 +201,9 @@ struct GpuRayCaster::Impl {
   Program& program(View view, RenderMode mode, Reconstruction recon) {
     const auto key = std::make_tuple(view, mode, recon);
     if (auto it = programs.find(key); it != programs.end()) return it->second;
-    const bool flat = view == View::kFlat;
-    const GLuint vs = compile(GL_VERTEX_SHADER,
-                              flat ? "flat_tile.vert.glsl" : "fullscreen.vert.glsl", mode, recon);
-    const GLuint fs = compile(GL_FRAGMENT_SHADER,
-                              flat ? "flat_tile.frag.glsl" : "endoluminal.frag.glsl", mode, recon);
+    const auto [vertex, fragment] = shader_files(view);
+    const GLuint vs = compile(GL_VERTEX_SHADER, vertex, mode, recon);
+    const GLuint fs = compile(GL_FRAGMENT_SHADER, fragment, mode, recon);
     Program p;
     p.id = gl.glCreateProgram();
     gl.glAttachShader(p.id, vs);
@@ -357,11 +377,45 @@ struct GpuRayCaster::Impl {
 
   // --- drawing ------------------------------------------------------------------------------
 
+  void allocate_surface_texture(GLuint texture, GLenum format) {
+    gl.glBindTexture(GL_TEXTURE_2D, texture);
+    gl.glTexImage2D(GL_TEXTURE_2D, 0, GLint(format), fbo_w, fbo_h, 0,
+                    format == GL_RGBA32F ? GL_RGBA : GL_RG, GL_FLOAT, nullptr);
+    // texelFetch only, but a texture with a mipmapping filter and one level is incomplete.
+    gl.glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    gl.glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    gl.glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAX_LEVEL, 0);
+  }
+
+  void allocate_targets(int w, int h) {
+    fbo_w = std::max(fbo_w, w);
+    fbo_h = std::max(fbo_h, h);
+    allocate_surface_texture(surface_tex, GL_RGBA32F);
+    allocate_surface_texture(surface_scalar_tex, GL_RG32F);
+    gl.glBindFramebuffer(GL_FRAMEBUFFER, surface_fbo);
+    gl.glFramebufferTexture(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, surface_tex, 0);
+    gl.glFramebufferTexture(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT1, surface_scalar_tex, 0);
+    if (gl.glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+      throw Error("the flat surface target " + std::to_string(fbo_w) + "×" +
+                  std::to_string(fbo_h) + " is incomplete");
+  }
+
+  // Binds the flat view's first-pass target (p, s; scalar, coverage), at least w × h, cleared.
+  void bind_surface_target(int w, int h) {
+    if (w > fbo_w || h > fbo_h) bind_target(w, h);
+    gl.glBindFramebuffer(GL_FRAMEBUFFER, surface_fbo);
+    const GLenum draw[2] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
+    gl.glDrawBuffers(2, draw);
+    gl.glViewport(0, 0, w, h);
+    const float zero[4] = {0, 0, 0, 0};
+    gl.glClearBufferfv(GL_COLOR, 0, zero);
+    gl.glClearBufferfv(GL_COLOR, 1, zero);
+  }
+
   // Binds an FBO of at least w × h: RGBA8 colour, and an R32F depth-in-mm attachment if asked.
   void bind_target(int w, int h) {
     if (w > fbo_w || h > fbo_h) {
-      fbo_w = std::max(fbo_w, w);
-      fbo_h = std::max(fbo_h, h);
+      allocate_targets(w, h);
       gl.glBindRenderbuffer(GL_RENDERBUFFER, colour_rb);
       gl.glRenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, fbo_w, fbo_h);
       gl.glBindRenderbuffer(GL_RENDERBUFFER, depth_rb);
@@ -407,8 +461,8 @@ struct GpuRayCaster::Impl {
   // time (flat_band.hpp): the faces over the piece's part of the rectangle, with the region
   // moved by −period · W rather than the mesh by +period · W, so that a band pixel and its twin
   // get the same uniforms, hence the same fragments.
-  void draw_flat_chunk(Program& p, const PreparedScene& scene, const FlatRequest& r,
-                       const Chunk& c) {
+  void draw_flat_surface(Program& p, const PreparedScene& scene, const FlatRequest& r,
+                         const Chunk& c) {
     const double du = (r.u1 - r.u0) / r.width, dv = (r.v1 - r.v0) / r.height;
     const double u0 = r.u0 + c.x0 * du, u1 = u0 + c.w * du;
     const double v0 = r.v0 + c.y0 * dv, v1 = v0 + c.h * dv;
@@ -430,6 +484,9 @@ struct GpuRayCaster::Impl {
   }
 
   RgbaImage render_flat(PreparedScene& scene, const FlatRequest& r) {
+    // The first pass is the same for every mode and reconstruction.
+    Program& surface =
+        program(View::kFlatSurface, RenderMode::kEndoluminal, Reconstruction::kCubicBSpline);
     Program& p = program(View::kFlat, r.mode, r.shading.reconstruction);
     gl.glUseProgram(p.id);
     const ShadeUniforms su = make_shade_uniforms(scene, r.shading, r.mode);
@@ -442,12 +499,23 @@ struct GpuRayCaster::Impl {
     set(p, "u_back_steps", fu.back_steps);
     set(p, "u_forward_steps", fu.forward_steps);
     set(p, "u_overlay_map", fu.overlay_map);
-    bind_overlay(r);
+    set(p, "u_surface", kSurfaceUnit);
+    set(p, "u_surface_scalar", kSurfaceScalarUnit);
+    set(p, "u_background", su.background);
     RgbaImage image(r.width, r.height);
     for (const Chunk& c : chunks(r.width, r.height, chunk_px)) {
+      bind_surface_target(c.w, c.h);
+      gl.glUseProgram(surface.id);
+      bind_overlay(r);
+      draw_flat_surface(surface, scene, r, c);
       bind_target(c.w, c.h);
-      gl.glClearBufferfv(GL_COLOR, 0, su.background.data());
-      draw_flat_chunk(p, scene, r, c);
+      gl.glUseProgram(p.id);
+      gl.glActiveTexture(GL_TEXTURE0 + kSurfaceUnit);
+      gl.glBindTexture(GL_TEXTURE_2D, surface_tex);
+      gl.glActiveTexture(GL_TEXTURE0 + kSurfaceScalarUnit);
+      gl.glBindTexture(GL_TEXTURE_2D, surface_scalar_tex);
+      gl.glBindVertexArray(empty_vao);
+      gl.glDrawArrays(GL_TRIANGLES, 0, 3);
       read_back(GL_COLOR_ATTACHMENT0, GL_RGBA, GL_UNSIGNED_BYTE, c, r.width, image.at(c.x0, c.y0));
     }
     gl.glBindVertexArray(0);
