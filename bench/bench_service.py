@@ -60,9 +60,13 @@ def get(url, data=None, headers=None):
         return r.read()
 
 
+SERVE_ARGS = []
+
+
 def start_server(data, import_root, port, extra=()):
     proc = subprocess.Popen([str(CLI), "serve", "--data", str(data), "--port", str(port),
-                             "--import-root", str(import_root), "--no-access-log", *extra],
+                             "--import-root", str(import_root), "--no-access-log", *SERVE_ARGS,
+                             *extra],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     for _ in range(300):
         try:
@@ -133,7 +137,10 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=int, default=10)
     ap.add_argument("--size", default="small")
+    ap.add_argument("--serve-arg", action="append", default=[],
+                    help="an extra `colonflat serve` argument for every server (repeatable)")
     a = ap.parse_args()
+    SERVE_ARGS.extend(a.serve_arg)
     for tool in ("wrk", "nginx"):
         if not shutil.which(tool):
             print(f"{tool} is missing: run ./scripts/install-deps.sh --bench", file=sys.stderr)

@@ -41,9 +41,11 @@ struct RendererOptions {
   double software_cpu_from_mm_per_pixel = 0.2;
 };
 
-/// Thread-safe: calls are serialised (run one Renderer per GPU for more). llvmpipe spreads a
-/// large draw over all cores, but a 256² tile keeps about one core busy (docs/BENCHMARKS.md,
-/// issue 13). Any thread may call; the context is bound per call.
+/// Thread-safe, with two lanes that run at the same time: the GPU's draws are serialised (run one
+/// Renderer per GPU for more), and so are the CPU ray caster's (each uses every core through
+/// OpenMP). On llvmpipe a 256² tile keeps about one core busy while the CPU lane draws a coarse
+/// tile beside it (docs/BENCHMARKS.md, issue 13). Any thread may call; the context is bound per
+/// call. set_scene waits for both lanes.
 class Renderer {
  public:
   /// Starts EGL and compiles the shaders (kAuto, kGpu). kGpu throws Error if that fails.

@@ -83,6 +83,12 @@ Command add_serve_command(CLI::App& app) {
                   "On a software GPU (llvmpipe), tiles of at least this many mm a pixel render on "
                   "the CPU ray caster, 3x faster there (default 0.2; 0: never)")
       ->check(CLI::Range(0.0, 1000.0));
+  cmd->add_option("--render-slots", config->render_slots,
+                  "Renders at once over all studies (default 2: a renderer's GPU and CPU lanes)")
+      ->check(CLI::Range(1, 256));
+  cmd->add_option("--render-queue", config->render_queue,
+                  "Requests that may wait for a render; more get 503 + Retry-After (default 256)")
+      ->check(CLI::Range(0, 100000));
   cmd->add_option("--read-token", config->read_tokens,
                   "Bearer token allowed to view (repeatable; also $COLONFLAT_READ_TOKENS)");
   cmd->add_option(

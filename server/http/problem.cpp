@@ -54,6 +54,7 @@ void send_problem_for(httplib::Response& res, std::exception_ptr error) {
     std::rethrow_exception(error);
   } catch (const HttpError& e) {
     send_problem(res, e.status(), e.what());
+    if (e.retry_after_s() > 0) res.set_header("Retry-After", std::to_string(e.retry_after_s()));
   } catch (const IiifError& e) {
     send_problem(res, e.status(), e.what());
   } catch (const DicomWebError& e) {

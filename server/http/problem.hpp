@@ -12,11 +12,14 @@ namespace colonflat::server {
 /// An error the service raises itself, with its HTTP status.
 class HttpError : public std::runtime_error {
  public:
-  HttpError(int status, const std::string& detail) : std::runtime_error(detail), status_(status) {}
+  HttpError(int status, const std::string& detail, int retry_after_s = 0)
+      : std::runtime_error(detail), status_(status), retry_after_s_(retry_after_s) {}
   [[nodiscard]] int status() const { return status_; }
+  /// Sent as Retry-After (seconds) when > 0.
+  [[nodiscard]] int retry_after_s() const { return retry_after_s_; }
 
  private:
-  int status_;
+  int status_, retry_after_s_;
 };
 
 struct NotFound : HttpError {
@@ -28,11 +31,15 @@ struct Conflict : HttpError {
 struct Forbidden : HttpError {
   explicit Forbidden(const std::string& d) : HttpError(403, d) {}
 };
+/// 503 with Retry-After: the service is busy, the same request may succeed shortly.
+struct Overloaded : HttpError {
+  Overloaded(const std::string& d, int retry_after_s) : HttpError(503, d, retry_after_s) {}
+};
 
 /// Writes the problem for status and detail.
 void send_problem(httplib::Response& res, int status, const std::string& detail);
 
-/// The problem for an exception: HttpError and IiifError their status, DicomWebError 502 with
+/// The problem for an exception: HttpError (with its Retry-After) and IiifError their status, DicomWebError 502 with
 /// `pacs_status` (the PACS's HTTP status, null if unreachable), InvalidInputError 400,
 /// TopologyError and SolverError 422, std::bad_alloc 503, IoError and anything else 500 (the
 /// detail of an unexpected exception is logged, not sent).

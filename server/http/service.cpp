@@ -30,6 +30,7 @@
 #include "server/http/iiif.hpp"
 #include "server/http/metrics.hpp"
 #include "server/http/problem.hpp"
+#include "server/http/render_gate.hpp"
 #include "server/http/tile_cache.hpp"
 #include "server/jobs/job_runner.hpp"
 #include "server/store/study_store.hpp"
@@ -188,7 +189,8 @@ struct Service::Impl {
   TileCache tiles;
   Metrics metrics;
   AccessPolicy access;
-  std::mutex open_mutex, render_mutex;
+  RenderGate render_gate;  // every draw passes it; encoding and I/O stay outside
+  std::mutex open_mutex;
   std::map<std::string, std::shared_ptr<OpenStudy>> open;  // at most config.max_open_studies
   uint64_t open_clock = 0;                                 // guarded by open_mutex
   std::atomic<uint64_t> studies_closed{0};
@@ -203,7 +205,8 @@ struct Service::Impl {
         jobs(store, config.job_workers, {},
              [this](const std::string& id, const ProgressFn& p) { prepare_input(id, p); }),
         tiles(config.tile_cache_bytes),
-        access{config.read_tokens, config.write_tokens} {
+        access{config.read_tokens, config.write_tokens},
+        render_gate(config.render_slots, config.render_queue) {
     for (const auto& id : store.recover()) jobs.enqueue(id);
     guard();
     routes();
@@ -324,15 +327,10 @@ struct Service::Impl {
     if (!record) throw NotFound("no study '" + id + "'");
     if (record->status != StudyStatus::kReady)
       throw Conflict("study '" + id + "' is " + to_string(record->status) + ", not ready");
-    std::shared_ptr<OpenStudy> evicted;  // released after the lock: it may wait for a render
+    std::shared_ptr<OpenStudy> evicted;  // released after the lock: freeing a study takes time
     std::lock_guard lock(open_mutex);
     if (auto it = open.find(id); it != open.end()) return it->second;
-    // A renderer holds the CT as a texture and its own GL context: drop it under the render
-    // lock, never in the middle of another study's draw.
-    std::shared_ptr<OpenStudy> s(new OpenStudy, [this](OpenStudy* p) {
-      std::lock_guard render_lock(render_mutex);
-      delete p;
-    });
+    auto s = std::make_shared<OpenStudy>();
     s->view = std::make_shared<const StudyView>(open_study(store.study_dir(id)));
     render::RendererOptions options;
     options.backend = config.render_backend == "cpu"   ? render::Backend::kCpu
@@ -392,11 +390,15 @@ struct Service::Impl {
     });
     http.Get("/metrics", [this](const httplib::Request&, httplib::Response& res) {
       const TileCache::Stats t = tiles.stats();
+      const RenderGate::Stats g = render_gate.stats();
       res.set_content(
           metrics.prometheus({{"colonflat_tile_cache_hits_total", double(t.hits)},
                               {"colonflat_tile_cache_misses_total", double(t.misses)},
                               {"colonflat_tile_cache_coalesced_total", double(t.coalesced)},
                               {"colonflat_tile_cache_bytes", double(t.bytes)},
+                              {"colonflat_renders_in_progress", double(g.rendering)},
+                              {"colonflat_renders_waiting", double(g.waiting)},
+                              {"colonflat_renders_refused_total", double(g.refused)},
                               {"colonflat_job_queue_depth", double(jobs.queue_depth())},
                               {"colonflat_open_studies", double(open_count())},
                               {"colonflat_studies_closed_total", double(studies_closed)}}),
@@ -513,8 +515,12 @@ struct Service::Impl {
       r.width = int(number_param_or(req, "width", 512));
       r.height = int(number_param_or(req, "height", 512));
       if (req.has_param("mode")) r.mode = render::parse_render_mode(req.get_param_value("mode"));
-      std::lock_guard lock(render_mutex);
-      send_image(res, s->renderer->render_endoluminal(r).image, render::ImageFormat::kPng);
+      render::RgbaImage image;
+      {
+        const RenderGate::Pass pass = render_gate.enter();
+        image = s->renderer->render_endoluminal(r).image;
+      }
+      send_image(res, image, render::ImageFormat::kPng);
     });
     http.Get(study + "/mpr", [this](const httplib::Request& req, httplib::Response& res) {
       const auto s = opened(req.matches[1]);
@@ -720,7 +726,7 @@ struct Service::Impl {
       const auto start = std::chrono::steady_clock::now();
       render::RgbaImage image;
       {
-        std::lock_guard lock(render_mutex);
+        const RenderGate::Pass pass = render_gate.enter();
         image = s->renderer->render_flat(f);
       }
       metrics.rendered(
@@ -897,10 +903,10 @@ struct Service::Impl {
     const fs::path out = temporary_sibling(store.study_dir(id).parent_path() / "export");
     std::vector<StudyExportFile> files;
     try {
+      const std::vector<std::string> findings = findings_lines(store.annotations(id));
       {
-        std::lock_guard lock(render_mutex);
-        files = write_study_export(*s->view, *s->renderer, findings_lines(store.annotations(id)),
-                                   source, out);
+        const RenderGate::Pass pass = render_gate.enter();
+        files = write_study_export(*s->view, *s->renderer, findings, source, out);
       }
       std::vector<fs::path> paths;
       for (const auto& f : files) paths.push_back(f.file);

@@ -29,6 +29,10 @@ struct ServiceConfig {
   double software_cpu_tiles_from_mm = 0.2;
   /// Bearer tokens (read: viewing; write: also uploads, deletes). None: loopback clients only.
   std::vector<std::string> read_tokens, write_tokens;
+  /// Renders at once over all open studies (each renderer draws on its GPU and its CPU ray
+  /// caster at the same time), and requests that may wait for one; past that: 503 + Retry-After.
+  int render_slots = 2;
+  int render_queue = 256;
   size_t tile_cache_bytes = size_t(256) << 20;
   /// Studies kept open for viewing (each holds its CT, scene and renderer: ~0.1-1 GB); the least
   /// recently used one is closed when another is opened, and reopens on its next request.
