@@ -9,7 +9,8 @@ the API and waits until it is ready. Then, with wrk:
   cached   — 200 full-resolution 256² IIIF tiles, each fetched once first, at 64 connections;
   uncached — 3000 distinct tiles at several zooms on a freshly started server, at 16 and 64
              connections (a 10 s run asks for fewer than exist, so every request renders), with
-             the default renderer policy and with everything on llvmpipe (the peer);
+             the default renderer policy and with the policy before the surface image (the peer:
+             every tile rasterises the flat mesh, coarse tiles on the CPU ray caster);
   nginx    — the same 200 cached tiles saved as files and served by nginx, 64 connections.
 Prints req/s and latency percentiles for each, and our/nginx throughput for cached tiles.
 """
@@ -61,6 +62,10 @@ def get(url, data=None, headers=None):
 
 
 SERVE_ARGS = []
+# The peer in the same run: the renderer policy before the surface image (issue 13) — every tile
+# rasterises the flat mesh, and llvmpipe hands tiles of 0.2 mm a pixel or coarser to the CPU ray
+# caster.
+PEER = ("--flat-surface-image", "false", "--software-cpu-tiles-from", "0.2")
 
 
 def start_server(data, import_root, port, extra=()):
@@ -137,6 +142,8 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=int, default=10)
     ap.add_argument("--size", default="small")
+    ap.add_argument("--uncached-only", action="store_true",
+                    help="only the uncached runs with the default policy (for trying options)")
     ap.add_argument("--serve-arg", action="append", default=[],
                     help="an extra `colonflat serve` argument for every server (repeatable)")
     a = ap.parse_args()
@@ -174,21 +181,28 @@ def main():
         stop(server)
         # Uncached: each run on a freshly started server (a cold cache) with its own tiles, at 16
         # and 64 connections; the coarse tiles on the CPU ray caster (the default) and, as the
-        # peer in the same run, everything on llvmpipe (--software-cpu-tiles-from 0).
+        # peer in the same run (PEER).
         cold = {}
-        for seed, (connections, policy) in enumerate(
-                [(16, "default"), (16, "llvmpipe only"), (64, "default"), (64, "llvmpipe only")]):
-            server = start_server(work / "data", work, port,
-                                  () if policy == "default" else ("--software-cpu-tiles-from", "0"))
+        runs = [(16, "default"), (16, "peer"), (64, "default"), (64, "peer")]
+        for seed, (connections, policy) in enumerate(runs):
+            if a.uncached_only and policy != "default":
+                continue
+            server = start_server(work / "data", work, port, () if policy == "default" else PEER)
             paths = work / f"uncached-{seed}.txt"
             paths.write_text(
                 "\n".join(tile_paths(study, width, height, 3000, [1, 2, 4, 8], 2 + seed)) + "\n")
             get(f"{base}/iiif/3/{study}/0,0,256,256/64,/0/default.jpg")  # open the study first
             cold[(connections, policy)] = wrk(port, paths, connections, a.seconds, work)
             stop(server)
+        if a.uncached_only:
+            print("| run | req/s | p50 ms | p95 ms | p99 ms | errors | goal |\n|---|---|---|---|---|---|---|")
+            for (connections, policy), result in cold.items():
+                row(f"uncached tiles, {connections} connections, {policy}", result,
+                    {16: "p95 ≤ 150 ms", 64: "p95 ≤ 400 ms"}[connections])
+            return 0
         nginx_port = free_port()
         nginx = start_nginx(files, nginx_port, work)
-        peer = wrk(nginx_port, work / "cached.txt", 64, a.seconds, work)
+        nginx_result = wrk(nginx_port, work / "cached.txt", 64, a.seconds, work)
         nginx.send_signal(signal.SIGQUIT)
         nginx.wait(10)
         print(f"service benchmark: {a.size} phantom, IIIF full size {width}×{height}, "
@@ -198,11 +212,11 @@ def main():
         for (connections, policy), result in cold.items():
             goal = {16: "p95 ≤ 150 ms", 64: "p95 ≤ 400 ms"}[connections] if policy == "default" else ""
             row(f"uncached tiles, {connections} connections, {policy}", result, goal)
-        row("nginx, same files, 64 connections", peer, "")
-        print(f"\nours / nginx (cached): {ours['rps'] / peer['rps']:.2f} (goal ≥ 0.5)")
+        row("nginx, same files, 64 connections", nginx_result, "")
+        print(f"\nours / nginx (cached): {ours['rps'] / nginx_result['rps']:.2f} (goal ≥ 0.5)")
         for connections in (16, 64):
-            ratio = cold[(connections, "default")]["p95"] / cold[(connections, "llvmpipe only")]["p95"]
-            print(f"uncached p95 at {connections} connections, default / llvmpipe only: {ratio:.2f}")
+            ratio = cold[(connections, "default")]["p95"] / cold[(connections, "peer")]["p95"]
+            print(f"uncached p95 at {connections} connections, default / peer: {ratio:.2f}")
         return 0
     finally:
         shutil.rmtree(work, ignore_errors=True)

@@ -11,9 +11,20 @@ uniform float u_search_step;  // mm
 uniform int u_back_steps;     // steps to back up while the start is inside tissue
 uniform int u_forward_steps;  // steps from the start to search_forward beyond p
 uniform vec2 u_overlay_map;   // overlay -> (overlay - x) * y in [0, 1]
+uniform vec4 u_background;
+#if SURFACE == 1
+// A coarse request (pixels at least one grid spacing across, no overlay) reads p and s from the
+// surface image instead, a grid over the rectangle filtered bilinearly (no first pass:
+// core/render/flat_surface_image.hpp).
+uniform sampler2D u_surface_image;          // RGBA32F per grid node: p (LPS mm), s (mm)
+uniform sampler2D u_surface_image_covered;  // R8: 1 where the mesh covers the node
+uniform vec4 u_pixel_uv;     // uv (mm) of this chunk's first pixel corner; mm a pixel in u, v
+uniform vec4 u_surface_map;  // uv (mm) -> texture coordinate: uv * xy + zw
+uniform float u_width;       // W, mm: the overlap band wraps onto the rectangle
+#else
 uniform sampler2D u_surface;         // RGBA32F from the first pass: p (LPS mm), s (mm)
 uniform sampler2D u_surface_scalar;  // RG32F: overlay scalar, coverage (1: the mesh is here)
-uniform vec4 u_background;
+#endif
 
 layout(location = 0) out vec4 o_colour;
 
@@ -51,21 +62,41 @@ float find_wall(vec3 tc0, vec3 tdir) {
   return 0.0;
 }
 
-void main() {
+// The wall point p, camera arc length s and overlay scalar under this pixel; false where the
+// mesh does not cover it.
+bool surface_at(out vec3 p, out float s, out float scalar) {
+#if SURFACE == 1
+  vec2 uv = u_pixel_uv.xy + gl_FragCoord.xy * u_pixel_uv.zw;
+  if (uv.x < 0.0 || uv.x > u_width) uv.x -= u_width * floor(uv.x / u_width);
+  vec2 tc = uv * u_surface_map.xy + u_surface_map.zw;
+  if (textureLod(u_surface_image_covered, tc, 0.0).r < 0.5) return false;
+  vec4 q = textureLod(u_surface_image, tc, 0.0);
+  scalar = 0.0;
+#else
   ivec2 pixel = ivec2(gl_FragCoord.xy);
-  vec2 scalar = texelFetch(u_surface_scalar, pixel, 0).xy;
-  if (scalar.y == 0.0) {  // no face of the mesh under this pixel
+  vec2 c = texelFetch(u_surface_scalar, pixel, 0).xy;
+  if (c.y == 0.0) return false;
+  vec4 q = texelFetch(u_surface, pixel, 0);
+  scalar = c.x;
+#endif
+  p = q.xyz;
+  s = q.w;
+  return true;
+}
+
+void main() {
+  vec3 p;
+  float s, scalar;
+  if (!surface_at(p, s, scalar)) {
     o_colour = u_background;
     return;
   }
-  vec4 surface = texelFetch(u_surface, pixel, 0);
-  vec3 p = surface.xyz;
-  vec3 d = p - camera_at(surface.w);
+  vec3 d = p - camera_at(s);
   float len = length(d);
   vec3 dir = len > 1e-4 ? d / len : vec3(0.0, 0.0, 1.0);  // a camera on the wall: any ray
   vec3 tc0 = (u_lps_to_tex * vec4(p, 1.0)).xyz;
   vec3 tdir = mat3(u_lps_to_tex) * dir;
   float t = find_wall(tc0, tdir);
-  float overlay = (scalar.x - u_overlay_map.x) * u_overlay_map.y;
+  float overlay = (scalar - u_overlay_map.x) * u_overlay_map.y;
   o_colour = vec4(wall_colour(tc0 + tdir * t, dir, tdir, overlay), 1.0);
 }

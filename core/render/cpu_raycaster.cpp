@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "core/render/flat_band.hpp"
+#include "core/render/flat_surface_image.hpp"
 #include "core/render/ray_uniforms.hpp"
 
 namespace colonflat::render::detail {
@@ -391,28 +392,27 @@ struct Fragment {
 bool interpolate(const PreparedScene& ps, const Eigen::VectorXf* scalar, double u, double v,
                  Fragment& out) {
   const FlatMesh& m = ps.scene->mesh;
-  for (const uint32_t f : ps.grid.faces_near(u, v)) {
-    const int ia = m.faces(f, 0), ib = m.faces(f, 1), ic = m.faces(f, 2);
-    const Eigen::Vector2d a = m.uv.row(ia).cast<double>(), b = m.uv.row(ib).cast<double>(),
-                          c = m.uv.row(ic).cast<double>();
-    const Eigen::Vector2d e1 = b - a, e2 = c - a, q = Eigen::Vector2d(u, v) - a;
-    const double det = e1.x() * e2.y() - e1.y() * e2.x();
-    if (std::abs(det) < 1e-20) continue;  // zero area in uv: the GPU draws nothing either
-    const double l1 = (q.x() * e2.y() - q.y() * e2.x()) / det;
-    const double l2 = (e1.x() * q.y() - e1.y() * q.x()) / det;
-    const double l0 = 1.0 - l1 - l2;
-    constexpr double kEdge = -1e-9;  // pixel centres on a shared edge: either face will do
-    if (l0 < kEdge || l1 < kEdge || l2 < kEdge) continue;
-    const Eigen::Vector3d p = l0 * m.positions.row(ia).cast<double>() +
-                              l1 * m.positions.row(ib).cast<double>() +
-                              l2 * m.positions.row(ic).cast<double>();
-    out.p = p.cast<float>().transpose();
-    out.s = float(l0 * m.camera_s[ia] + l1 * m.camera_s[ib] + l2 * m.camera_s[ic]);
-    out.scalar =
-        scalar ? float(l0 * (*scalar)[ia] + l1 * (*scalar)[ib] + l2 * (*scalar)[ic]) : 0.0f;
-    return true;
-  }
-  return false;
+  uint32_t f = 0;
+  Eigen::Vector3d w;
+  if (!ps.grid.locate(m, u, v, f, w)) return false;
+  const int ia = m.faces(f, 0), ib = m.faces(f, 1), ic = m.faces(f, 2);
+  const Eigen::Vector3d p = w[0] * m.positions.row(ia).cast<double>() +
+                            w[1] * m.positions.row(ib).cast<double>() +
+                            w[2] * m.positions.row(ic).cast<double>();
+  out.p = p.cast<float>().transpose();
+  out.s = float(w[0] * m.camera_s[ia] + w[1] * m.camera_s[ib] + w[2] * m.camera_s[ic]);
+  out.scalar = scalar ? float(w[0] * (*scalar)[ia] + w[1] * (*scalar)[ib] + w[2] * (*scalar)[ic])
+                      : 0.0f;
+  return true;
+}
+
+// The fragment at (u, v) as the GPU's passes find it: from the surface image for a coarse
+// request, else from the mesh (flat_surface_image.hpp).
+bool fragment_at(const PreparedScene& ps, const Eigen::VectorXf* scalar, bool from_image, double u,
+                 double v, Fragment& out) {
+  if (!from_image) return interpolate(ps, scalar, u, v, out);
+  out.scalar = 0.0f;
+  return sample_flat_surface(ps.surface_image, u, v, out.p, out.s);
 }
 
 }  // namespace
@@ -424,6 +424,7 @@ RgbaImage cpu_render_flat(PreparedScene& scene, const FlatRequest& request) {
   if (request.mode == RenderMode::kDistortion)
     scalar = &scene.scene->mesh.scalars.at(request.shading.overlay);
   const FlatShader shader(scene, su, fu);
+  const bool from_image = reads_flat_surface_image(scene.surface_image, request);
   RgbaImage image(request.width, request.height);
 #pragma omp parallel for schedule(dynamic, 1)
   for (int y = 0; y < request.height; ++y) {
@@ -432,7 +433,7 @@ RgbaImage cpu_render_flat(PreparedScene& scene, const FlatRequest& request) {
       // The wall is periodic in u: a pixel of the overlap band shows its twin in the rectangle.
       const double u = flat_wrap_u(uv.x(), scene.scene->mesh.width_mm);
       Fragment frag;
-      if (interpolate(scene, scalar, u, uv.y(), frag))
+      if (fragment_at(scene, scalar, from_image, u, uv.y(), frag))
         store(image.at(x, y), shader.pixel(frag.p, frag.s, frag.scalar));
       else
         store(image.at(x, y), su.background);

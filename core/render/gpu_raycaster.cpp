@@ -10,6 +10,7 @@
 #include "core/common/errors.hpp"
 #include "core/render/egl_context.hpp"
 #include "core/render/flat_band.hpp"
+#include "core/render/flat_surface_image.hpp"
 #include "core/render/ray_uniforms.hpp"
 #include "core/render/shader_library.hpp"
 
@@ -17,8 +18,10 @@ namespace colonflat::render::detail {
 namespace {
 
 // The flat view draws in two passes: the mesh's interpolated wall points (kFlatSurface), then the
-// ray cast over the whole viewport (kFlat) — shaders/flat_surface.frag.glsl says why.
-enum class View { kFlatSurface, kFlat, kEndoluminal };
+// ray cast over the whole viewport (kFlat) — shaders/flat_surface.frag.glsl says why. A coarse
+// request reads the wall points from the scene's surface image instead, in one pass
+// (kFlatFromSurfaceImage: flat_tile.frag.glsl with SURFACE 1; flat_surface_image.hpp).
+enum class View { kFlatSurface, kFlat, kFlatFromSurfaceImage, kEndoluminal };
 
 // The vertex and fragment shader of each view.
 std::pair<const char*, const char*> shader_files(View view) {
@@ -26,6 +29,7 @@ std::pair<const char*, const char*> shader_files(View view) {
     case View::kFlatSurface:
       return {"flat_tile.vert.glsl", "flat_surface.frag.glsl"};
     case View::kFlat:
+    case View::kFlatFromSurfaceImage:
       return {"fullscreen.vert.glsl", "flat_tile.frag.glsl"};
     case View::kEndoluminal:
       break;
@@ -35,7 +39,8 @@ std::pair<const char*, const char*> shader_files(View view) {
 
 // Texture units, fixed per sampler.
 constexpr GLint kVolumeUnit = 0, kCameraUnit = 1, kSkipUnit = 2, kGradientUnit = 3,
-                kSurfaceUnit = 4, kSurfaceScalarUnit = 5;
+                kSurfaceUnit = 4, kSurfaceScalarUnit = 5, kSurfaceImageUnit = 6,
+                kSurfaceCoveredUnit = 7;
 constexpr float kHuScale = 32767.0f;  // R16_SNORM: HU = texel · 32767
 
 struct Program {
@@ -86,6 +91,8 @@ struct GpuRayCaster::Impl {
   GLuint fbo = 0, colour_rb = 0, depth_rb = 0;
   // The flat view's first pass: p and s (RGBA32F), overlay scalar and coverage (RG32F).
   GLuint surface_fbo = 0, surface_tex = 0, surface_scalar_tex = 0;
+  GLuint surface_image_tex = 0, surface_covered_tex = 0;  // the scene's FlatSurfaceImage
+  Eigen::Vector4f surface_map = Eigen::Vector4f::Zero();    // uv -> its texture coordinate
   int fbo_w = 0, fbo_h = 0;
   int camera_count = 0;
   bool skip_valid = false;
@@ -111,9 +118,10 @@ struct GpuRayCaster::Impl {
       ScopedCurrent current(context);
       for (auto& [key, p] : programs) gl.glDeleteProgram(p.id);
       for (auto& [name, b] : scalar_buffers) gl.glDeleteBuffers(1, &b);
-      const GLuint textures[] = {volume_tex,  skip_tex,    camera_tex,
-                                 gradient_tex, surface_tex, surface_scalar_tex};
-      gl.glDeleteTextures(6, textures);
+      const GLuint textures[] = {volume_tex,         skip_tex,          camera_tex,
+                                 gradient_tex,       surface_tex,       surface_scalar_tex,
+                                 surface_image_tex,  surface_covered_tex};
+      gl.glDeleteTextures(8, textures);
       const GLuint buffers[] = {camera_buffer, vertex_buffer, index_buffer};
       gl.glDeleteBuffers(3, buffers);
       const GLuint vaos[] = {flat_vao, empty_vao};
@@ -158,10 +166,11 @@ struct GpuRayCaster::Impl {
   }
 
   void create_objects() {
-    GLuint t[6], b[3], v[2], f[2];
-    gl.glGenTextures(6, t);
+    GLuint t[8], b[3], v[2], f[2];
+    gl.glGenTextures(8, t);
     volume_tex = t[0], skip_tex = t[1], camera_tex = t[2], gradient_tex = t[3];
-    surface_tex = t[4], surface_scalar_tex = t[5];
+    surface_tex = t[4], surface_scalar_tex = t[5], surface_image_tex = t[6];
+    surface_covered_tex = t[7];
     gl.glGenBuffers(3, b);
     camera_buffer = b[0], vertex_buffer = b[1], index_buffer = b[2];
     gl.glGenVertexArrays(2, v);
@@ -175,11 +184,14 @@ struct GpuRayCaster::Impl {
 
   // --- programs -----------------------------------------------------------------------------
 
-  GLuint compile(GLenum stage, const std::string& name, RenderMode mode, Reconstruction recon) {
+  GLuint compile(GLenum stage, const std::string& name, View view, RenderMode mode,
+                 Reconstruction recon) {
     const int smooth = recon == Reconstruction::kCubicBSpline ? 1 : 0;
+    const int from_image = view == View::kFlatFromSurfaceImage ? 1 : 0;
     const ShaderSource src = load_shader(
         shader_dir, name,
-        {"MODE " + std::to_string(int(mode)), "RECONSTRUCTION " + std::to_string(smooth)});
+        {"MODE " + std::to_string(int(mode)), "RECONSTRUCTION " + std::to_string(smooth),
+         "SURFACE " + std::to_string(from_image)});
     const GLuint s = gl.glCreateShader(stage);
     const char* text = src.text.c_str();
     gl.glShaderSource(s, 1, &text, nullptr);
@@ -202,8 +214,8 @@ struct GpuRayCaster::Impl {
     const auto key = std::make_tuple(view, mode, recon);
     if (auto it = programs.find(key); it != programs.end()) return it->second;
     const auto [vertex, fragment] = shader_files(view);
-    const GLuint vs = compile(GL_VERTEX_SHADER, vertex, mode, recon);
-    const GLuint fs = compile(GL_FRAGMENT_SHADER, fragment, mode, recon);
+    const GLuint vs = compile(GL_VERTEX_SHADER, vertex, view, mode, recon);
+    const GLuint fs = compile(GL_FRAGMENT_SHADER, fragment, view, mode, recon);
     Program p;
     p.id = gl.glCreateProgram();
     gl.glAttachShader(p.id, vs);
@@ -240,6 +252,9 @@ struct GpuRayCaster::Impl {
   }
   void set(Program& p, const char* n, const Eigen::Vector3i& v) {
     gl.glUniform3i(location(p, n), v.x(), v.y(), v.z());
+  }
+  void set(Program& p, const char* n, const Eigen::Vector4f& v) {
+    gl.glUniform4f(location(p, n), v[0], v[1], v[2], v[3]);
   }
   void set(Program& p, const char* n, const std::array<float, 4>& v) {
     gl.glUniform4f(location(p, n), v[0], v[1], v[2], v[3]);
@@ -307,6 +322,39 @@ struct GpuRayCaster::Impl {
     const float none[4] = {0, 0, 0, 0};  // no gradient outside the CT (the CPU reference's too)
     gl.glTexParameterfv(GL_TEXTURE_3D, GL_TEXTURE_BORDER_COLOR, none);
     check("the gradient upload");
+  }
+
+  void upload_surface_texture(GLint unit, GLuint texture, GLenum format, int w, int h,
+                              GLenum layout, const void* data) {
+    gl.glActiveTexture(GL_TEXTURE0 + unit);
+    gl.glBindTexture(GL_TEXTURE_2D, texture);
+    gl.glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    gl.glTexImage2D(GL_TEXTURE_2D, 0, GLint(format), w, h, 0, layout,
+                    layout == GL_RED ? GL_UNSIGNED_BYTE : GL_FLOAT, data);
+    gl.glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+    gl.glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    gl.glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAX_LEVEL, 0);
+    for (const GLenum wrap : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T})
+      gl.glTexParameteri(GL_TEXTURE_2D, wrap, GL_CLAMP_TO_EDGE);
+  }
+
+  void upload_surface_image(const FlatSurfaceImage& im) {
+    const GLint max2d = get_int(GL_MAX_TEXTURE_SIZE);
+    if (im.nu > max2d || im.nv > max2d)
+      throw Error("the flat surface image (" + std::to_string(im.nu) + "×" +
+                  std::to_string(im.nv) + ") exceeds the GPU's texture size " +
+                  std::to_string(max2d));
+    upload_surface_texture(kSurfaceImageUnit, surface_image_tex, GL_RGBA32F, im.nu, im.nv,
+                           GL_RGBA, im.p_s.data());
+    std::vector<uint8_t> covered(im.covered.size());
+    for (size_t k = 0; k < covered.size(); ++k) covered[k] = im.covered[k] > 0 ? 255 : 0;
+    upload_surface_texture(kSurfaceCoveredUnit, surface_covered_tex, GL_R8, im.nu, im.nv, GL_RED,
+                           covered.data());
+    // Node i sits at texel centre (i + ½) / n, at u = i W / (n − 1).
+    surface_map = {float((im.nu - 1) / (im.width_mm * im.nu)),
+                   float((im.nv - 1) / (im.height_mm * im.nv)), float(0.5 / im.nu),
+                   float(0.5 / im.nv)};
+    check("the flat surface image upload");
   }
 
   void upload_camera_path(const Points3f& path) {
@@ -377,7 +425,8 @@ struct GpuRayCaster::Impl {
 
   // --- drawing ------------------------------------------------------------------------------
 
-  void allocate_surface_texture(GLuint texture, GLenum format) {
+  void allocate_surface_texture(GLint unit, GLuint texture, GLenum format) {
+    gl.glActiveTexture(GL_TEXTURE0 + unit);  // its own unit: never rebind another sampler's
     gl.glBindTexture(GL_TEXTURE_2D, texture);
     gl.glTexImage2D(GL_TEXTURE_2D, 0, GLint(format), fbo_w, fbo_h, 0,
                     format == GL_RGBA32F ? GL_RGBA : GL_RG, GL_FLOAT, nullptr);
@@ -390,8 +439,8 @@ struct GpuRayCaster::Impl {
   void allocate_targets(int w, int h) {
     fbo_w = std::max(fbo_w, w);
     fbo_h = std::max(fbo_h, h);
-    allocate_surface_texture(surface_tex, GL_RGBA32F);
-    allocate_surface_texture(surface_scalar_tex, GL_RG32F);
+    allocate_surface_texture(kSurfaceUnit, surface_tex, GL_RGBA32F);
+    allocate_surface_texture(kSurfaceScalarUnit, surface_scalar_tex, GL_RG32F);
     gl.glBindFramebuffer(GL_FRAMEBUFFER, surface_fbo);
     gl.glFramebufferTexture(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, surface_tex, 0);
     gl.glFramebufferTexture(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT1, surface_scalar_tex, 0);
@@ -484,10 +533,12 @@ struct GpuRayCaster::Impl {
   }
 
   RgbaImage render_flat(PreparedScene& scene, const FlatRequest& r) {
+    const bool from_image = reads_flat_surface_image(scene.surface_image, r);
     // The first pass is the same for every mode and reconstruction.
     Program& surface =
         program(View::kFlatSurface, RenderMode::kEndoluminal, Reconstruction::kCubicBSpline);
-    Program& p = program(View::kFlat, r.mode, r.shading.reconstruction);
+    Program& p = program(from_image ? View::kFlatFromSurfaceImage : View::kFlat, r.mode,
+                         r.shading.reconstruction);
     gl.glUseProgram(p.id);
     const ShadeUniforms su = make_shade_uniforms(scene, r.shading, r.mode);
     const FlatUniforms fu = make_flat_uniforms(scene, r);
@@ -499,11 +550,29 @@ struct GpuRayCaster::Impl {
     set(p, "u_back_steps", fu.back_steps);
     set(p, "u_forward_steps", fu.forward_steps);
     set(p, "u_overlay_map", fu.overlay_map);
-    set(p, "u_surface", kSurfaceUnit);
-    set(p, "u_surface_scalar", kSurfaceScalarUnit);
     set(p, "u_background", su.background);
+    if (from_image) {
+      set(p, "u_surface_image", kSurfaceImageUnit);
+      set(p, "u_surface_image_covered", kSurfaceCoveredUnit);
+      set(p, "u_surface_map", surface_map);
+      set(p, "u_width", float(scene.scene->mesh.width_mm));
+    } else {
+      set(p, "u_surface", kSurfaceUnit);
+      set(p, "u_surface_scalar", kSurfaceScalarUnit);
+    }
     RgbaImage image(r.width, r.height);
+    const double du = (r.u1 - r.u0) / r.width, dv = (r.v1 - r.v0) / r.height;
     for (const Chunk& c : chunks(r.width, r.height, chunk_px)) {
+      if (from_image) {
+        bind_target(c.w, c.h);
+        gl.glUniform4f(location(p, "u_pixel_uv"), float(r.u0 + c.x0 * du),
+                       float(r.v0 + c.y0 * dv), float(du), float(dv));
+        gl.glBindVertexArray(empty_vao);
+        gl.glDrawArrays(GL_TRIANGLES, 0, 3);
+        read_back(GL_COLOR_ATTACHMENT0, GL_RGBA, GL_UNSIGNED_BYTE, c, r.width,
+                  image.at(c.x0, c.y0));
+        continue;
+      }
       bind_surface_target(c.w, c.h);
       gl.glUseProgram(surface.id);
       bind_overlay(r);
@@ -578,6 +647,7 @@ void GpuRayCaster::upload(PreparedScene& scene) {
   impl_->upload_volume(*scene.scene->ct);
   impl_->upload_gradient(scene.gradient());
   impl_->upload_camera_path(scene.scene->camera_path);
+  impl_->upload_surface_image(scene.surface_image);
   impl_->upload_mesh(scene.scene->mesh);
 }
 

@@ -143,7 +143,8 @@ Renderer::~Renderer() = default;
 void Renderer::set_scene(std::shared_ptr<const RenderScene> scene) {
   std::lock_guard gpu_lock(impl_->gpu_mutex);
   std::lock_guard cpu_lock(impl_->cpu_mutex);
-  auto prepared = std::make_shared<detail::PreparedScene>(std::move(scene));  // validates
+  auto prepared = std::make_shared<detail::PreparedScene>(  // validates
+      std::move(scene), impl_->options.flat_surface_image);
   {
     std::lock_guard lock(impl_->state_mutex);
     impl_->scene.reset();

@@ -33,12 +33,17 @@ struct RendererOptions {
   /// (bounds the FBO and per-draw memory; results do not depend on it).
   int max_chunk_px = 2048;
   bool log_to_stderr = true;  ///< the fallback notice
+  /// Flat requests whose pixels are at least 0.25 mm across (and show no overlay) read the wall
+  /// point under each pixel from a grid resampled from the flat mesh every 0.25 mm, instead of
+  /// rasterising the mesh, whose triangles are then smaller than a pixel (a 256² tile of the
+  /// colon's whole width: 37 → 5 ms on llvmpipe; the same image to PSNR > 50 dB;
+  /// core/render/flat_surface_image.hpp). False: every request rasterises the mesh.
+  bool flat_surface_image = true;
   /// On a software rasteriser (llvmpipe), flat requests of at least this many mm a pixel run on
-  /// the CPU ray caster instead: llvmpipe's time per 256² tile grows from 8 ms at CT resolution
-  /// to 60–80 ms at the colon's width, the CPU ray caster's stays at 16–20 ms (same image to
-  /// ±1 grey level; docs/BENCHMARKS.md). 0 turns it off (tests holding the GPU to the CPU do).
-  /// A hardware GPU is always used.
-  double software_cpu_from_mm_per_pixel = 0.2;
+  /// the CPU ray caster instead (the CPU lane, beside the GPU's; same image to ±1 grey level).
+  /// 0 (the default) turns it off: since the surface image, llvmpipe draws coarse tiles in a
+  /// third of the CPU ray caster's core time (docs/BENCHMARKS.md). A hardware GPU is always used.
+  double software_cpu_from_mm_per_pixel = 0;
 };
 
 /// Thread-safe, with two lanes that run at the same time: the GPU's draws are serialised (run one

@@ -191,13 +191,36 @@ std::vector<uint8_t> skip_distances(const BlockMax& blocks, float threshold_hu) 
 // ---------------------------------------------------------------------------------------------
 // PreparedScene
 
-PreparedScene::PreparedScene(std::shared_ptr<const RenderScene> s) : scene(std::move(s)) {
+PreparedScene::PreparedScene(std::shared_ptr<const RenderScene> s, bool with_surface_image)
+    : scene(std::move(s)) {
   if (!scene) throw InvalidInputError("render: no scene given");
   validate_scene(*scene);
   frame = make_volume_frame(scene->ct->geometry());
   grid = UvGrid(scene->mesh);
+  if (with_surface_image) surface_image = make_flat_surface_image(scene->mesh, grid);
   for (const auto& [name, values] : scene->mesh.scalars)
     scalar_ranges[name] = {values.minCoeff(), values.maxCoeff()};
+}
+
+bool UvGrid::locate(const FlatMesh& m, double u, double v, uint32_t& face,
+                    Eigen::Vector3d& weights) const {
+  for (const uint32_t f : faces_near(u, v)) {
+    const int ia = m.faces(f, 0), ib = m.faces(f, 1), ic = m.faces(f, 2);
+    const Eigen::Vector2d a = m.uv.row(ia).cast<double>(), b = m.uv.row(ib).cast<double>(),
+                          c = m.uv.row(ic).cast<double>();
+    const Eigen::Vector2d e1 = b - a, e2 = c - a, q = Eigen::Vector2d(u, v) - a;
+    const double det = e1.x() * e2.y() - e1.y() * e2.x();
+    if (std::abs(det) < 1e-20) continue;  // zero area in uv: the GPU draws nothing either
+    const double l1 = (q.x() * e2.y() - q.y() * e2.x()) / det;
+    const double l2 = (e1.x() * q.y() - e1.y() * q.x()) / det;
+    const double l0 = 1.0 - l1 - l2;
+    constexpr double kEdge = -1e-9;  // pixel centres on a shared edge: either face will do
+    if (l0 < kEdge || l1 < kEdge || l2 < kEdge) continue;
+    face = f;
+    weights = {l0, l1, l2};
+    return true;
+  }
+  return false;
 }
 
 const GradientVolume& PreparedScene::gradient() {

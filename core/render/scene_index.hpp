@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "core/render/flat_surface_image.hpp"
 #include "core/render/gradient_volume.hpp"
 #include "core/render/render_scene.hpp"
 
@@ -37,6 +38,13 @@ class UvGrid {
                        std::vector<uint32_t>& out) const;
   /// The faces whose bounding box overlaps the cell holding (u, v): candidates for a point.
   [[nodiscard]] std::span<const uint32_t> faces_near(double u, double v) const;
+
+  /// The face of `mesh` (the one the grid was built from) under (u, v) and its barycentric
+  /// weights (w0, w1, w2, summing to 1), as a rasteriser finds it: the first face listed whose
+  /// weights are all ≥ −1e-9 (a point on a shared edge takes either face), skipping faces of
+  /// zero area in uv. False when no face covers (u, v).
+  bool locate(const FlatMesh& mesh, double u, double v, uint32_t& face,
+              Eigen::Vector3d& weights) const;
 
  private:
   [[nodiscard]] int cell_u(double u) const;
@@ -66,7 +74,9 @@ std::vector<uint8_t> skip_distances(const BlockMax& blocks, float threshold_hu);
 
 /// A validated scene with its indices; owned by a Renderer, used under its lock.
 struct PreparedScene {
-  explicit PreparedScene(std::shared_ptr<const RenderScene> scene);
+  /// with_surface_image: build surface_image (else it stays empty and every flat request
+  /// rasterises the mesh).
+  explicit PreparedScene(std::shared_ptr<const RenderScene> scene, bool with_surface_image = true);
 
   /// The skip distances for `threshold_hu`, computed on first use (with the block maxima, which
   /// only the endoluminal view needs) and kept for the last threshold asked for.
@@ -86,6 +96,7 @@ struct PreparedScene {
   float skip_threshold = 0;
   std::vector<uint8_t> skip;  ///< for skip_threshold; empty until first asked for
   std::unique_ptr<GradientVolume> gradient_volume;  ///< null until gradient() is first called
+  FlatSurfaceImage surface_image;  ///< p and s on a grid over the rectangle, for coarse requests
 };
 
 }  // namespace colonflat::render::detail

@@ -81,8 +81,11 @@ Command add_serve_command(CLI::App& app) {
   cmd->add_option("--backend", config->render_backend, "Renderer: auto (default), gpu or cpu");
   cmd->add_option("--software-cpu-tiles-from", config->software_cpu_tiles_from_mm,
                   "On a software GPU (llvmpipe), tiles of at least this many mm a pixel render on "
-                  "the CPU ray caster, 3x faster there (default 0.2; 0: never)")
+                  "the CPU ray caster beside it (default 0: never)")
       ->check(CLI::Range(0.0, 1000.0));
+  cmd->add_option("--flat-surface-image", config->flat_surface_image,
+                  "Tiles of 0.25 mm a pixel or coarser read wall points from a grid resampled "
+                  "from the flat mesh instead of rasterising it (default true)");
   cmd->add_option("--render-slots", config->render_slots,
                   "Renders at once over all studies (default 2: a renderer's GPU and CPU lanes)")
       ->check(CLI::Range(1, 256));

@@ -337,6 +337,7 @@ struct Service::Impl {
                       : config.render_backend == "gpu" ? render::Backend::kGpu
                                                        : render::Backend::kAuto;
     options.software_cpu_from_mm_per_pixel = config.software_cpu_tiles_from_mm;
+    options.flat_surface_image = config.flat_surface_image;
     s->renderer = std::make_unique<render::Renderer>(options);
     const auto& mesh = s->view->segments.front().scene->mesh;
     s->renderer->set_scene(s->view->segments.front().scene);

@@ -25,8 +25,11 @@ struct ServiceConfig {
   int64_t max_upload_bytes = int64_t(2) << 30;
   std::string render_backend = "auto";  ///< auto | gpu | cpu
   /// render::RendererOptions::software_cpu_from_mm_per_pixel: on llvmpipe, tiles this coarse
-  /// (mm a pixel) or coarser render on the CPU ray caster; 0: never.
-  double software_cpu_tiles_from_mm = 0.2;
+  /// (mm a pixel) or coarser render on the CPU ray caster; 0 (the default): never.
+  double software_cpu_tiles_from_mm = 0;
+  /// render::RendererOptions::flat_surface_image: coarse tiles read their wall points from a grid
+  /// resampled from the flat mesh instead of rasterising it.
+  bool flat_surface_image = true;
   /// Bearer tokens (read: viewing; write: also uploads, deletes). None: loopback clients only.
   std::vector<std::string> read_tokens, write_tokens;
   /// Renders at once over all open studies (each renderer draws on its GPU and its CPU ray

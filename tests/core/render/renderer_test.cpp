@@ -104,18 +104,20 @@ TEST(Renderer, SetSceneReplacesTheScene) {
   }
 }
 
-// On llvmpipe, coarse flat requests go to the CPU ray caster and fine ones stay on the GPU: the
-// default renderer's coarse tile is the CPU's, byte for byte, and its fine tile the GPU's.
+// On llvmpipe with the CPU lane for coarse tiles on, coarse flat requests go to the CPU ray caster
+// and fine ones stay on the GPU: the coarse tile is the CPU's, byte for byte, the fine one the
+// GPU's.
 TEST(Renderer, CoarseTilesOfASoftwareGpuRenderOnTheCpu) {
-  render::Renderer r;  // the default policy
+  render::RendererOptions options;
+  options.software_cpu_from_mm_per_pixel = 0.2;  // off by default since the surface image
+  render::Renderer r(options);
   COLONFLAT_REQUIRE_GPU(r);
   if (r.device().find("llvmpipe") == std::string::npos) GTEST_SKIP() << "a hardware GPU";
   r.set_scene(default_cylinder_scene());
   FlatRequest coarse = small_flat(), fine = small_flat();
   coarse.u0 = 0, coarse.u1 = 60, coarse.v0 = 10, coarse.v1 = 70, coarse.width = coarse.height = 64;
   fine.u0 = 10, fine.u1 = 14, fine.v0 = 20, fine.v1 = 24, fine.width = fine.height = 64;
-  ASSERT_GE((coarse.u1 - coarse.u0) / coarse.width,
-            render::RendererOptions{}.software_cpu_from_mm_per_pixel);
+  ASSERT_GE((coarse.u1 - coarse.u0) / coarse.width, options.software_cpu_from_mm_per_pixel);
   EXPECT_EQ(r.render_flat(coarse).pixels,
             cylinder_renderer(Backend::kCpu).render_flat(coarse).pixels);
   EXPECT_EQ(r.render_flat(fine).pixels, cylinder_renderer(Backend::kAuto).render_flat(fine).pixels);

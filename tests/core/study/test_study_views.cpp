@@ -223,6 +223,64 @@ TEST_F(StudyViews, SmoothReconstructionKeepsThePolypsVisible) {
   EXPECT_GE(cnr_after, cnr_before);
 }
 
+// Coarse tiles read their wall points from the surface image (a 0.25 mm grid resampled from the
+// flat mesh) instead of rasterising the mesh: at 0.3 mm a pixel every polyp of 6 mm or more keeps
+// its contrast against the wall around it (each ≥ 85 %, the mean ≥ 95 % of the mesh's), and the
+// whole rectangle at that zoom is the same image (PSNR ≥ 45 dB), on the GPU and the CPU.
+TEST_F(StudyViews, CoarseTilesFromTheSurfaceImageShowThePolypsAsTheMeshDoes) {
+  const auto& mesh = seg().scene->mesh;
+  for (const render::Backend backend : {render::Backend::kAuto, render::Backend::kCpu}) {
+    render::RendererOptions from_image, from_mesh;
+    from_image.backend = from_mesh.backend = backend;
+    from_mesh.flat_surface_image = false;
+    render::Renderer image_renderer(from_image), mesh_renderer(from_mesh);
+    image_renderer.set_scene(seg().scene);
+    mesh_renderer.set_scene(seg().scene);
+    SCOPED_TRACE(image_renderer.device());
+    constexpr double kPixelMm = 0.3;
+    double sum_mesh = 0, sum_image = 0;
+    for (const auto& p : truth_->polyps) {
+      if (2 * p.radius_mm < 6) continue;
+      SCOPED_TRACE("polyp " + std::to_string(p.id));
+      const auto [centre, radius] =
+          footprint_in_uv(mesh, p, seg().locator->nearest(p.center_lps).uv);
+      Eigen::Vector2d c = centre;
+      c.x() = std::clamp(c.x(), 0.0, mesh.width_mm);
+      const double half = std::max(5 * radius, 6.0);
+      render::FlatRequest r = tile_around(*seg().scene, c, half, 1);
+      r.width = std::max(8, int(std::round((r.u1 - r.u0) / kPixelMm)));
+      r.height = std::max(8, int(std::round((r.v1 - r.v0) / kPixelMm)));
+      double contrast[2];
+      render::Renderer* renderers[] = {&mesh_renderer, &image_renderer};
+      for (int k = 0; k < 2; ++k) {
+        const render::RgbaImage image = renderers[k]->render_flat(r);
+        contrast[k] = (mean_rgb(image, r, centre, 0, 0.5 * radius) -
+                       mean_rgb(image, r, centre, 1.5 * radius, 3 * radius))
+                          .norm();
+      }
+      std::cout << (image_renderer.backend() == render::Backend::kGpu ? "gpu" : "cpu") << " polyp " << p.id << ": contrast at " << kPixelMm << " mm/px, mesh "
+                << contrast[0] << ", surface image " << contrast[1] << "\n";
+      EXPECT_GE(contrast[1], 0.85 * contrast[0]);
+      sum_mesh += contrast[0], sum_image += contrast[1];
+    }
+    EXPECT_GE(sum_image, 0.95 * sum_mesh);
+    render::FlatRequest whole;
+    whole.u1 = mesh.width_mm;
+    whole.v1 = mesh.height_mm;
+    whole.width = int(std::round(mesh.width_mm / kPixelMm));
+    whole.height = int(std::round(mesh.height_mm / kPixelMm));
+    const render::RgbaImage a = image_renderer.render_flat(whole),
+                            b = mesh_renderer.render_flat(whole);
+    double se = 0;
+    for (size_t i = 0; i < a.pixels.size(); ++i)
+      if (i % 4 != 3) se += std::pow(double(a.pixels[i]) - double(b.pixels[i]), 2);
+    const double psnr = 10 * std::log10(255.0 * 255.0 * double(a.pixels.size()) * 0.75 / se);
+    std::cout << "whole rectangle at " << kPixelMm << " mm/px: surface image vs mesh PSNR " << psnr
+              << " dB\n";
+    EXPECT_GE(psnr, 45.0);
+  }
+}
+
 // How far ahead of the camera a fly-through reader looks for the wall.
 constexpr double kFlyThroughLead = 40.0;
 
