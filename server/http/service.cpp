@@ -202,8 +202,8 @@ struct Service::Impl {
         http(*server),
         store(config.data_dir),
         pacs(pacs_endpoints(config)),
-        jobs(store, config.job_workers, {},
-             [this](const std::string& id, const ProgressFn& p) { prepare_input(id, p); }),
+        jobs(store, config.job_workers,
+             [this](const StudyRecord& r, const ProgressFn& p) { run_job(r, p); }),
         tiles(config.tile_cache_bytes),
         access{config.read_tokens, config.write_tokens},
         render_gate(config.render_slots, config.render_queue) {
@@ -424,14 +424,15 @@ struct Service::Impl {
     });
     http.Delete(study, [this](const httplib::Request& req, httplib::Response& res) {
       const std::string id = req.matches[1];
-      jobs.cancel(id);
+      // The tombstone first: from here no job's late write can make the study ready again.
+      if (!store.mark_deleted(id)) throw NotFound("no study '" + id + "'");
       {
         std::lock_guard lock(open_mutex);
         open.erase(id);
         ready_metrics.erase(id);
       }
       tiles.erase_prefix(id + "/");
-      if (!store.remove(id)) throw NotFound("no study '" + id + "'");
+      jobs.remove_deleted(id);
       res.status = 204;
     });
     http.Post(study + "/cancel", [this](const httplib::Request& req, httplib::Response& res) {
@@ -765,7 +766,8 @@ struct Service::Impl {
             if (!sink.write(event.data(), event.size())) return false;
             seen = data;
           }
-          if (r->status == StudyStatus::kReady || r->status == StudyStatus::kFailed) {
+          if (r->status == StudyStatus::kReady || r->status == StudyStatus::kFailed ||
+              r->status == StudyStatus::kCancelled) {
             sink.done();
             return true;
           }
@@ -856,6 +858,12 @@ struct Service::Impl {
     const DicomWebSource s = parse_dicomweb_source(source["dicomweb"], pacs);
     queue_study(
         kDicomWebInputName, [&](const fs::path& dir) { write_dicomweb_source(dir, s); }, res);
+  }
+
+  // A study's job: its input (retrieved from the PACS first for a PACS study), precomputed.
+  void run_job(const StudyRecord& r, const ProgressFn& progress) {
+    prepare_input(r.id, progress);
+    run_precompute(store.input_dir(r.id) / r.input_name, store.study_dir(r.id), {}, progress);
   }
 
   // The job's first stage for a PACS study; other studies' input is in place already.

@@ -1,6 +1,8 @@
 #pragma once
-// Precompute jobs on a bounded pool of worker threads, never on the HTTP threads. The store holds
-// each job's state, so a restart picks up what was queued or interrupted (StudyStore::recover).
+// Study jobs on a bounded pool of worker threads, never on the HTTP threads. The store holds each
+// job's state (StudyStatus: its transitions are conditional, so whichever of a job and a request
+// acts second loses cleanly), so a restart picks up what was queued or interrupted
+// (StudyStore::recover).
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
@@ -9,6 +11,7 @@
 #include <mutex>
 #include <set>
 #include <string>
+#include <string_view>
 #include <thread>
 #include <vector>
 
@@ -19,25 +22,31 @@ namespace colonflat::server {
 
 class JobRunner {
  public:
-  /// Runs on the worker before the precompute, to bring the study's input into its input_dir
-  /// (e.g. retrieve a series from a PACS); reports through `progress` like a precompute stage
-  /// (which may throw to cancel). Its colonflat::Error fails the job with the error's message.
-  using PrepareInput = std::function<void(const std::string& id, const ProgressFn& progress)>;
+  /// A study's work (the service's: bring the input in, then run_precompute into its study_dir),
+  /// reporting through `progress`, which throws to stop it (cancel, shutdown). Its
+  /// colonflat::Error fails the study with the error's message.
+  using Job = std::function<void(const StudyRecord& study, const ProgressFn& progress)>;
+  /// For tests that force an interleaving: called on the worker at "before start" and "before
+  /// ready" (the job's files are published, its state not yet), in wait_for_change at "before
+  /// wait" (the mutex held, the wake-up condition just found false), and at "before notify"
+  /// whenever a change is about to be announced.
+  using Hook = std::function<void(std::string_view point, const std::string& id)>;
 
-  /// Starts `workers` threads (at least 1) that run `prepare` (if any), then run_precompute, on
-  /// queued studies.
-  JobRunner(StudyStore& store, int workers, PrecomputeOptions options = {},
-            PrepareInput prepare = {});
-  /// Stops taking jobs, interrupts the running ones (they stay queued in the store, to run again
-  /// after a restart) and joins the workers.
+  /// Starts `workers` threads (at least 1) that run `job` on queued studies.
+  JobRunner(StudyStore& store, int workers, Job job, Hook hook = {});
+  /// Stops taking jobs, interrupts the running ones (they go back to queued in the store, to run
+  /// again after a restart) and joins the workers.
   ~JobRunner();
   JobRunner(const JobRunner&) = delete;
   JobRunner& operator=(const JobRunner&) = delete;
 
   void enqueue(const std::string& id);
-  /// A queued job leaves the queue; a running one stops at its next progress report. The study
-  /// is marked failed ("cancelled"). False if the study has no queued or running job.
+  /// Queued → cancelled at once; running → cancelled, the job stopping at its next progress
+  /// report and its published files removed. False if the study was neither queued nor running.
   bool cancel(const std::string& id);
+  /// After StudyStore::mark_deleted: removes the study's record and files now if no job works on
+  /// it, else stops the job, whose worker removes them when it ends.
+  void remove_deleted(const std::string& id);
 
   /// A counter that grows at every state or progress change of any job: for event streams.
   [[nodiscard]] uint64_t version() const { return version_.load(); }
@@ -48,16 +57,17 @@ class JobRunner {
  private:
   void work();
   void run(const std::string& id);
+  void discard_output(const std::string& id);
   void changed();
 
   StudyStore& store_;
-  PrecomputeOptions options_;
-  PrepareInput prepare_;
+  Job job_;
+  Hook hook_;
   mutable std::mutex mutex_;
   std::condition_variable wake_, change_;
   std::deque<std::string> queue_;
   std::set<std::string> running_, cancelled_;
-  std::atomic<uint64_t> version_{0};
+  std::atomic<uint64_t> version_{0};  // changed under mutex_, so no waiter misses a change
   bool stopping_ = false;
   std::vector<std::thread> workers_;
 };

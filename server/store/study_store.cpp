@@ -32,6 +32,8 @@ StudyStatus status_from(const std::string& s) {
   if (s == "running") return StudyStatus::kRunning;
   if (s == "ready") return StudyStatus::kReady;
   if (s == "failed") return StudyStatus::kFailed;
+  if (s == "cancelled") return StudyStatus::kCancelled;
+  if (s == "deleted") return StudyStatus::kDeleted;
   return StudyStatus::kQueued;
 }
 
@@ -97,6 +99,10 @@ std::string to_string(StudyStatus status) {
       return "ready";
     case StudyStatus::kFailed:
       return "failed";
+    case StudyStatus::kCancelled:
+      return "cancelled";
+    case StudyStatus::kDeleted:
+      return "deleted";
   }
   return "queued";
 }
@@ -163,7 +169,8 @@ StudyRecord StudyStore::create(const std::string& input_name) {
 
 std::optional<StudyRecord> StudyStore::get(const std::string& id) const {
   std::lock_guard lock(mutex_);
-  Statement s(db_, std::string("SELECT ") + kColumns + " FROM studies WHERE id = ?");
+  Statement s(db_, std::string("SELECT ") + kColumns +
+                       " FROM studies WHERE id = ? AND status != 'deleted'");
   s.bind(1, id);
   if (!s.step()) return std::nullopt;
   return record_of(s);
@@ -171,42 +178,57 @@ std::optional<StudyRecord> StudyStore::get(const std::string& id) const {
 
 std::vector<StudyRecord> StudyStore::list() const {
   std::lock_guard lock(mutex_);
-  Statement s(db_, std::string("SELECT ") + kColumns + " FROM studies ORDER BY created_ms DESC");
+  Statement s(db_, std::string("SELECT ") + kColumns +
+                       " FROM studies WHERE status != 'deleted' ORDER BY created_ms DESC");
   std::vector<StudyRecord> out;
   while (s.step()) out.push_back(record_of(s));
   return out;
 }
 
-void StudyStore::update(const std::string& id, const std::string& set_clause,
-                        const std::vector<std::string>& values) const {
+bool StudyStore::transition(const std::string& id, const std::string& from,
+                            const std::string& set_clause,
+                            const std::vector<std::string>& values) const {
   std::lock_guard lock(mutex_);
-  Statement s(db_, "UPDATE studies SET " + set_clause + ", updated_ms = ? WHERE id = ?");
+  Statement s(db_, "UPDATE studies SET " + set_clause +
+                       ", updated_ms = ? WHERE id = ? AND status IN (" + from + ")");
   int i = 1;
   for (const auto& v : values) s.bind(i++, v);
   s.bind(i++, now_ms());
   s.bind(i, id);
   s.step();
+  return sqlite3_changes(db_) > 0;
 }
 
-void StudyStore::set_running(const std::string& id) {
-  update(id, "status = 'running', attempts = attempts + 1, error = ''", {});
+bool StudyStore::start(const std::string& id) {
+  return transition(id, "'queued'", "status = 'running', attempts = attempts + 1, error = ''");
 }
-void StudyStore::set_progress(const std::string& id, const std::string& stage, double progress) {
-  update(id, "stage = ?, progress = ?", {stage, std::to_string(progress)});
+bool StudyStore::set_progress(const std::string& id, const std::string& stage, double progress) {
+  return transition(id, "'running'", "stage = ?, progress = ?", {stage, std::to_string(progress)});
 }
-void StudyStore::set_ready(const std::string& id) {
-  update(id, "status = 'ready', progress = 1, stage = 'done'", {});
+bool StudyStore::set_ready(const std::string& id) {
+  return transition(id, "'running'", "status = 'ready', progress = 1, stage = 'done'");
 }
-void StudyStore::set_failed(const std::string& id, const std::string& error) {
-  update(id, "status = 'failed', error = ?", {error});
+bool StudyStore::set_failed(const std::string& id, const std::string& error) {
+  return transition(id, "'running'", "status = 'failed', error = ?", {error});
 }
-void StudyStore::set_queued(const std::string& id) { update(id, "status = 'queued'", {}); }
+bool StudyStore::cancel(const std::string& id) {
+  return transition(id, "'queued', 'running'", "status = 'cancelled', error = 'cancelled'");
+}
+bool StudyStore::requeue(const std::string& id) {
+  return transition(id, "'running'", "status = 'queued'");
+}
+bool StudyStore::mark_deleted(const std::string& id) {
+  return transition(id, "'queued', 'running', 'ready', 'failed', 'cancelled'",
+                    "status = 'deleted'");
+}
 
-bool StudyStore::remove(const std::string& id) {
+bool StudyStore::remove(const std::string& id) { return mark_deleted(id) && remove_if_deleted(id); }
+
+bool StudyStore::remove_if_deleted(const std::string& id) {
   if (!valid_id(id)) return false;
   {
     std::lock_guard lock(mutex_);
-    Statement s(db_, "DELETE FROM studies WHERE id = ?");
+    Statement s(db_, "DELETE FROM studies WHERE id = ? AND status = 'deleted'");
     s.bind(1, id);
     s.step();
     if (sqlite3_changes(db_) == 0) return false;
@@ -296,6 +318,13 @@ std::vector<std::string> StudyStore::recover() {
         "WHERE status = 'running' AND attempts >= 2");
     exec("UPDATE studies SET status = 'queued' WHERE status = 'running'");
   }
+  std::vector<std::string> deleted;  // a delete that the stop interrupted: finish it
+  {
+    std::lock_guard lock(mutex_);
+    Statement s(db_, "SELECT id FROM studies WHERE status = 'deleted'");
+    while (s.step()) deleted.push_back(s.text(0));
+  }
+  for (const auto& id : deleted) remove_if_deleted(id);
   std::vector<std::string> queued;
   {
     std::lock_guard lock(mutex_);

@@ -13,7 +13,12 @@ struct sqlite3;
 
 namespace colonflat::server {
 
-enum class StudyStatus { kQueued, kRunning, kReady, kFailed };
+/// A study's job lifecycle: queued → running → ready | failed | cancelled (queued → cancelled
+/// too), running → queued (a shutdown interrupted it), and any state → deleted, a tombstone that
+/// lives until no job touches the study any more and its files go. Every transition is one
+/// conditional UPDATE (… WHERE status IN (the states it may leave)): a late write from a job can
+/// never undo a cancel or bring a deleted study back.
+enum class StudyStatus { kQueued, kRunning, kReady, kFailed, kCancelled, kDeleted };
 std::string to_string(StudyStatus status);
 
 struct StudyRecord {
@@ -46,15 +51,24 @@ class StudyStore {
   /// A new queued study whose input is `input_name` under its input_dir (which the caller fills
   /// before queueing the job).
   StudyRecord create(const std::string& input_name);
+  /// The record; deleted studies are gone already (nullopt), as in list().
   [[nodiscard]] std::optional<StudyRecord> get(const std::string& id) const;
   [[nodiscard]] std::vector<StudyRecord> list() const;  ///< newest first
 
-  void set_running(const std::string& id);  ///< counts an attempt
-  void set_progress(const std::string& id, const std::string& stage, double progress);
-  void set_ready(const std::string& id);
-  void set_failed(const std::string& id, const std::string& error);
-  void set_queued(const std::string& id);
-  /// Removes the record and the study's files. False if there was none.
+  // The transitions: each true if it happened, false if the study was in no state it leaves.
+  bool start(const std::string& id);  ///< queued → running; counts an attempt
+  /// While running only: the stage and progress.
+  bool set_progress(const std::string& id, const std::string& stage, double progress);
+  bool set_ready(const std::string& id);                            ///< running → ready
+  bool set_failed(const std::string& id, const std::string& error);  ///< running → failed
+  bool cancel(const std::string& id);    ///< queued | running → cancelled
+  bool requeue(const std::string& id);   ///< running → queued
+  bool mark_deleted(const std::string& id);  ///< any other state → deleted
+  /// Removes a deleted study's record, annotations and files; false if it is not deleted (or
+  /// another call removed it). Call it only when no job works on the study.
+  bool remove_if_deleted(const std::string& id);
+  /// mark_deleted, then remove_if_deleted: for a study no job can be working on (one that was
+  /// never queued). False if there was none.
   bool remove(const std::string& id);
 
   /// Annotations, stored durably before these return (an acknowledged one survives a crash).
@@ -67,7 +81,8 @@ class StudyStore {
   bool remove_annotation(const std::string& study_id, const std::string& id);
 
   /// After a restart: studies left running go back to the queue, or fail after two attempts;
-  /// returns the ids of every queued study, oldest first, for the job runner.
+  /// deleted ones are removed; returns the ids of every queued study, oldest first, for the job
+  /// runner.
   std::vector<std::string> recover();
 
   [[nodiscard]] std::filesystem::path input_dir(const std::string& id) const;
@@ -79,8 +94,9 @@ class StudyStore {
 
  private:
   void exec(const std::string& sql) const;
-  void update(const std::string& id, const std::string& set_clause,
-              const std::vector<std::string>& values) const;
+  // UPDATE … SET set_clause WHERE id = ? AND status IN (from); whether a row changed.
+  bool transition(const std::string& id, const std::string& from, const std::string& set_clause,
+                  const std::vector<std::string>& values = {}) const;
 
   std::filesystem::path data_dir_;
   sqlite3* db_ = nullptr;

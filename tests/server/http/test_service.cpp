@@ -328,13 +328,18 @@ TEST_F(Service, UploadedVolumeBecomesAStudy) {
   ASSERT_TRUE(r);
   ASSERT_EQ(r->status, 202) << r->body;
   const std::string id = body_json(r)["id"];
-  // Cancelled while queued or running, then deleted: nothing is left.
+  // Cancelled while queued or running, then deleted: the record is gone at once, and the files
+  // as soon as the job has stopped (at its next progress report, if it was running).
   c.Post("/api/v1/studies/" + id + "/cancel", "", "application/json");
   auto d = c.Delete("/api/v1/studies/" + id);
   ASSERT_TRUE(d);
   EXPECT_EQ(d->status, 204);
-  EXPECT_FALSE(fs::exists(dir_->path() / "data" / "studies" / id));
   expect_problem(c.Get("/api/v1/studies/" + id), 404, "no study");
+  const fs::path files = dir_->path() / "data" / "studies" / id;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (fs::exists(files) && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  EXPECT_FALSE(fs::exists(files));
 }
 
 TEST_F(Service, ZippedDicomSeriesIsUnpackedValidatedAndQueued) {

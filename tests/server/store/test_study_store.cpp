@@ -19,15 +19,15 @@ TEST(StudyStore, CreatesRecordsWithSafeIdsAndKeepsTheirState) {
   const StudyRecord a = store.create("ct.nii.gz");
   EXPECT_TRUE(StudyStore::valid_id(a.id));
   EXPECT_EQ(a.status, StudyStatus::kQueued);
-  store.set_running(a.id);
-  store.set_progress(a.id, "surface", 0.5);
+  EXPECT_TRUE(store.start(a.id));
+  EXPECT_TRUE(store.set_progress(a.id, "surface", 0.5));
   auto r = store.get(a.id);
   ASSERT_TRUE(r);
   EXPECT_EQ(r->status, StudyStatus::kRunning);
   EXPECT_EQ(r->stage, "surface");
   EXPECT_DOUBLE_EQ(r->progress, 0.5);
   EXPECT_EQ(r->attempts, 1);
-  store.set_failed(a.id, "no colon");
+  EXPECT_TRUE(store.set_failed(a.id, "no colon"));
   EXPECT_EQ(store.get(a.id)->error, "no colon");
   const StudyRecord b = store.create("dicom");
   EXPECT_NE(a.id, b.id);
@@ -37,17 +37,22 @@ TEST(StudyStore, CreatesRecordsWithSafeIdsAndKeepsTheirState) {
 
 TEST(StudyStore, SurvivesReopeningAndRecoversInterruptedJobs) {
   testing::TempDir tmp;
-  std::string once, twice, queued, ready;
+  std::string once, twice, queued, ready, deleted;
   {
     StudyStore store(tmp.path());
     once = store.create("a.nii").id;
-    store.set_running(once);
+    store.start(once);
     twice = store.create("b.nii").id;
-    store.set_running(twice);
-    store.set_running(twice);
+    store.start(twice);
+    store.requeue(twice);  // a shutdown interrupted it once
+    store.start(twice);
     queued = store.create("c.nii").id;
     ready = store.create("d.nii").id;
+    store.start(ready);
     store.set_ready(ready);
+    deleted = store.create("e.nii").id;
+    fs::create_directories(store.input_dir(deleted));
+    store.mark_deleted(deleted);  // its job was still running
   }  // the process "dies" with two jobs running
   StudyStore store(tmp.path());
   const std::vector<std::string> requeued = store.recover();
@@ -56,6 +61,40 @@ TEST(StudyStore, SurvivesReopeningAndRecoversInterruptedJobs) {
   EXPECT_EQ(store.get(twice)->status, StudyStatus::kFailed);
   EXPECT_NE(store.get(twice)->error.find("interrupted"), std::string::npos);
   EXPECT_EQ(store.get(ready)->status, StudyStatus::kReady);
+  EXPECT_FALSE(store.remove_if_deleted(deleted)) << "recover removed it already";
+  EXPECT_FALSE(fs::exists(store.input_dir(deleted).parent_path()));
+}
+
+// Each transition happens only from the states it leaves: a job's late "ready" or "failed"
+// cannot undo a cancel, nothing brings a deleted study back, and a deleted study is invisible.
+TEST(StudyStore, TransitionsAreConditional) {
+  testing::TempDir tmp;
+  StudyStore store(tmp.path());
+  const std::string a = store.create("a.nii").id;
+  EXPECT_FALSE(store.set_ready(a)) << "queued, not running";
+  EXPECT_TRUE(store.start(a));
+  EXPECT_FALSE(store.start(a)) << "started twice";
+  EXPECT_TRUE(store.cancel(a));
+  EXPECT_FALSE(store.set_ready(a));
+  EXPECT_FALSE(store.set_failed(a, "late"));
+  EXPECT_FALSE(store.set_progress(a, "late", 0.9));
+  EXPECT_FALSE(store.requeue(a));
+  EXPECT_EQ(store.get(a)->status, StudyStatus::kCancelled);
+  EXPECT_EQ(store.get(a)->error, "cancelled");
+  EXPECT_FALSE(store.cancel(a)) << "cancelled twice";
+
+  const std::string b = store.create("b.nii").id;
+  EXPECT_TRUE(store.start(b));
+  EXPECT_TRUE(store.mark_deleted(b));
+  EXPECT_FALSE(store.get(b));
+  EXPECT_EQ(store.list().size(), 1u);
+  EXPECT_FALSE(store.set_ready(b));
+  EXPECT_FALSE(store.cancel(b));
+  EXPECT_FALSE(store.mark_deleted(b)) << "deleted twice";
+  EXPECT_TRUE(store.remove_if_deleted(b));
+  EXPECT_FALSE(store.remove_if_deleted(b));
+  EXPECT_FALSE(store.remove_if_deleted(a)) << "not deleted";
+  EXPECT_TRUE(store.get(a));
 }
 
 TEST(StudyStore, RemoveDeletesTheRecordAndTheFiles) {

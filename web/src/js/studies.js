@@ -84,7 +84,7 @@ function follow(study, onChange) {
     // The list may have been redrawn since: update the row that is there now.
     const td = document.querySelector(`#studies tr[data-id="${study.id}"] td[data-status]`);
     if (data && td) updateStatus(td, data);
-    if (name === 'ready' || name === 'failed') onChange.reload();
+    if (name === 'ready' || name === 'failed' || name === 'cancelled') onChange.reload();
   }, abort.signal).catch(onChange.error).finally(() => streams.delete(study.id));
 }
 
