@@ -209,6 +209,13 @@ std::shared_ptr<const RenderScene> borrow(const RenderScene& scene) {
 
 }  // namespace
 
+Backend parse_backend(const std::string& name) {
+  if (name == "auto") return Backend::kAuto;
+  if (name == "gpu") return Backend::kGpu;
+  if (name == "cpu") return Backend::kCpu;
+  throw InvalidInputError("--backend must be auto, gpu or cpu, not '" + name + "'");
+}
+
 bool project_to_image(const EndoluminalRequest& request, const Eigen::Vector3d& lps,
                       Eigen::Vector2d& pixel) {
   return detail::project_to_pixel(request, lps, pixel);

@@ -25,6 +25,10 @@ enum class Backend {
   kCpu,   ///< the CPU reference only
 };
 
+/// "auto", "gpu" or "cpu" (exactly, lower case); InvalidInputError naming the accepted values
+/// otherwise.
+[[nodiscard]] Backend parse_backend(const std::string& name);
+
 struct RendererOptions {
   Backend backend = Backend::kAuto;
   std::filesystem::path shader_dir;  ///< empty: $COLONFLAT_SHADER_DIR, else the source tree's

@@ -23,7 +23,6 @@ Command add_serve_command(CLI::App& app);
 Command add_prerender_command(CLI::App& app);
 
 /// "auto", "gpu" or "cpu"; InvalidInputError otherwise.
-render::Backend parse_backend(const std::string& name);
 /// Encodes by the file's extension (.png, .jpg, .webp) and writes atomically.
 void write_image(const std::filesystem::path& path, const render::RgbaImage& image,
                  int quality = 90);

@@ -53,7 +53,7 @@ Command add_prerender_command(CLI::App& app) {
   return [cmd, args]() -> int {
     if (!*cmd) return -1;
     args->options.format = parse_pyramid_format(args->format);
-    args->options.backend = parse_backend(args->backend);
+    args->options.backend = render::parse_backend(args->backend);
     ProgressBar bar;
     const PyramidResult result = prerender_pyramid(
         args->study, args->out, args->options, [&bar](int64_t done, int64_t total) {

@@ -43,13 +43,6 @@ render::FlatRequest flat_request(const RenderArgs& a, const render::RenderScene&
 
 }  // namespace
 
-render::Backend parse_backend(const std::string& name) {
-  if (name == "auto") return render::Backend::kAuto;
-  if (name == "gpu") return render::Backend::kGpu;
-  if (name == "cpu") return render::Backend::kCpu;
-  throw InvalidInputError("--backend must be auto, gpu or cpu, not '" + name + "'");
-}
-
 void write_image(const std::filesystem::path& path, const render::RgbaImage& image, int quality) {
   std::string ext = path.extension().string();
   if (!ext.empty()) ext.erase(0, 1);
@@ -88,7 +81,7 @@ Command add_render_command(CLI::App& app) {
         args->segment > 0 ? study.segment(args->segment) : study.segments.front();
     const render::FlatRequest request = flat_request(*args, *seg.scene);
     render::RendererOptions options;
-    options.backend = parse_backend(args->backend);
+    options.backend = render::parse_backend(args->backend);
     render::Renderer renderer(options);
     renderer.set_scene(seg.scene);
     const render::RgbaImage image = renderer.render_flat(request);

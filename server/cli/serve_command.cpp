@@ -78,7 +78,8 @@ Command add_serve_command(CLI::App& app) {
   cmd->add_option("--port", config->port, "Port (default 8080; 0: any free port, printed)");
   cmd->add_option("--import-root", *import_root, "Directory JSON {\"path\"} imports may read from");
   cmd->add_option("--workers", config->job_workers, "Concurrent precompute jobs (default 1)");
-  cmd->add_option("--backend", config->render_backend, "Renderer: auto (default), gpu or cpu");
+  cmd->add_option("--backend", config->render_backend, "Renderer: auto (default), gpu or cpu")
+      ->check(CLI::IsMember({"auto", "gpu", "cpu"}));
   cmd->add_option("--software-cpu-tiles-from", config->software_cpu_tiles_from_mm,
                   "On a software GPU (llvmpipe), tiles of at least this many mm a pixel render on "
                   "the CPU ray caster beside it (default 0: never)")

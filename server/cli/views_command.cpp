@@ -60,7 +60,7 @@ Command add_views_command(CLI::App& app) {
         args->segment > 0 ? study.segment(args->segment) : study.segments.front();
     const render::WallPoint point = locate(*args, seg);
     render::RendererOptions renderer_options;
-    renderer_options.backend = parse_backend(args->backend);
+    renderer_options.backend = render::parse_backend(args->backend);
     render::Renderer renderer(renderer_options);
     renderer.set_scene(seg.scene);
     const auto endoluminal =

@@ -207,6 +207,7 @@ struct Service::Impl {
         tiles(config.tile_cache_bytes),
         access{config.read_tokens, config.write_tokens},
         render_gate(config.render_slots, config.render_queue) {
+    (void)render::parse_backend(config.render_backend);  // a wrong value fails the start, not a tile
     for (const auto& id : store.recover()) jobs.enqueue(id);
     guard();
     routes();
@@ -333,9 +334,7 @@ struct Service::Impl {
     auto s = std::make_shared<OpenStudy>();
     s->view = std::make_shared<const StudyView>(open_study(store.study_dir(id)));
     render::RendererOptions options;
-    options.backend = config.render_backend == "cpu"   ? render::Backend::kCpu
-                      : config.render_backend == "gpu" ? render::Backend::kGpu
-                                                       : render::Backend::kAuto;
+    options.backend = render::parse_backend(config.render_backend);  // checked at start
     options.software_cpu_from_mm_per_pixel = config.software_cpu_tiles_from_mm;
     options.flat_surface_image = config.flat_surface_image;
     s->renderer = std::make_unique<render::Renderer>(options);

@@ -53,7 +53,8 @@ struct ServiceConfig {
 class Service {
  public:
   /// Opens the store, recovers interrupted jobs and prepares the routes. Throws IoError, and
-  /// InvalidInputError for a malformed --dicomweb or --dicomweb-auth.
+  /// InvalidInputError for a malformed --dicomweb or --dicomweb-auth, an unknown backend or
+  /// impossible render slots.
   explicit Service(ServiceConfig config);
   ~Service();
   Service(const Service&) = delete;

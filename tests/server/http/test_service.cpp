@@ -624,5 +624,22 @@ TEST(ServiceTls, ABadCertificateStopsTheStartWithAReason) {
   EXPECT_NE(r.output.find("TLS"), std::string::npos) << r.output;
 }
 
+// Every option is checked at the start against its accepted values, on the command line and in
+// the config file: a wrong case is no silent "auto", and the message lists what is accepted.
+TEST(ServiceConfigFile, UnknownOptionValuesStopTheStartListingTheAcceptedOnes) {
+  testing::TempDir dir;
+  const std::string data = " --data '" + (dir.path() / "data").string() + "' --port 0";
+  const fs::path config = dir.path() / "colonflat.json";
+  std::ofstream(config) << R"({"backend": "GPU"})";
+  for (const auto& [args, needle] : std::vector<std::pair<std::string, std::string>>{
+           {"--backend GPU", "{auto,gpu,cpu}"},
+           {"--config '" + config.string() + "'", "{auto,gpu,cpu}"},
+           {"--render-slots 0", "render-slots"}}) {
+    const auto run = testing::run_colonflat("serve" + data + " " + args);
+    EXPECT_NE(run.exit_code, 0) << args;
+    EXPECT_NE(run.output.find(needle), std::string::npos) << args << ": " << run.output;
+  }
+}
+
 }  // namespace
 }  // namespace colonflat
