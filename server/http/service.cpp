@@ -6,6 +6,7 @@
 #include <cstring>
 #include <fstream>
 #include <functional>
+#include <future>
 #include <iostream>
 #include <map>
 #include <mutex>
@@ -192,8 +193,10 @@ struct Service::Impl {
   RenderGate render_gate;  // every draw passes it; encoding and I/O stay outside
   std::mutex open_mutex;
   std::map<std::string, std::shared_ptr<OpenStudy>> open;  // at most config.max_open_studies
+  // Studies being opened, by one loader each; other requests for them wait on its future.
+  std::map<std::string, std::shared_future<std::shared_ptr<OpenStudy>>> loading;
   uint64_t open_clock = 0;                                 // guarded by open_mutex
-  std::atomic<uint64_t> studies_closed{0};
+  std::atomic<uint64_t> studies_closed{0}, studies_opened{0};
   std::map<std::string, json> ready_metrics;  // study.json's summary, read once per ready study
 
   explicit Impl(ServiceConfig c)
@@ -315,22 +318,66 @@ struct Service::Impl {
     });
   }
 
-  // The study's viewing state, opened on first use; Error if it is not ready.
+  // The study's viewing state, opened on first use; Error if it is not ready. A cold study loads
+  // (CT read, context, upload: seconds) outside open_mutex, so that other studies' tiles go on;
+  // concurrent requests for the same study wait for that one load and share its result or error.
   std::shared_ptr<OpenStudy> opened(const std::string& id) {
+    std::promise<std::shared_ptr<OpenStudy>> promise;
+    std::shared_future<std::shared_ptr<OpenStudy>> pending;  // another request's load
     {  // the hot path of every tile: no database query once the study is open
       std::lock_guard lock(open_mutex);
       if (auto it = open.find(id); it != open.end()) {
         it->second->last_used = ++open_clock;
         return it->second;
       }
+      if (auto it = loading.find(id); it != loading.end())
+        pending = it->second;
+      else
+        loading.emplace(id, promise.get_future().share());
     }
+    if (pending.valid()) return pending.get();  // its study, or its error
+    try {
+      std::shared_ptr<OpenStudy> s = load_study(id);
+      std::shared_ptr<OpenStudy> evicted;  // freed after the lock: freeing a study takes time
+      {
+        std::lock_guard lock(open_mutex);
+        evicted = make_room();
+        s->last_used = ++open_clock;
+        open[id] = s;
+        loading.erase(id);
+      }
+      promise.set_value(s);
+      return s;
+    } catch (...) {
+      {
+        std::lock_guard lock(open_mutex);
+        loading.erase(id);
+      }
+      promise.set_exception(std::current_exception());
+      throw;
+    }
+  }
+
+  // The least recently used open study, taken out when the open studies are at their limit.
+  // Needs open_mutex.
+  std::shared_ptr<OpenStudy> make_room() {
+    if (open.size() < size_t(std::max(1, config.max_open_studies))) return nullptr;
+    auto oldest = std::min_element(open.begin(), open.end(), [](const auto& a, const auto& b) {
+      return a.second->last_used < b.second->last_used;
+    });
+    std::shared_ptr<OpenStudy> evicted = std::move(oldest->second);
+    open.erase(oldest);
+    ++studies_closed;
+    return evicted;
+  }
+
+  // Reads a ready study and prepares its renderer; no lock held.
+  std::shared_ptr<OpenStudy> load_study(const std::string& id) {
     const auto record = store.get(id);
     if (!record) throw NotFound("no study '" + id + "'");
     if (record->status != StudyStatus::kReady)
       throw Conflict("study '" + id + "' is " + to_string(record->status) + ", not ready");
-    std::shared_ptr<OpenStudy> evicted;  // released after the lock: freeing a study takes time
-    std::lock_guard lock(open_mutex);
-    if (auto it = open.find(id); it != open.end()) return it->second;
+    ++studies_opened;
     auto s = std::make_shared<OpenStudy>();
     s->view = std::make_shared<const StudyView>(open_study(store.study_dir(id)));
     render::RendererOptions options;
@@ -341,16 +388,6 @@ struct Service::Impl {
     const auto& mesh = s->view->segments.front().scene->mesh;
     s->renderer->set_scene(s->view->segments.front().scene);
     s->full = render::flat_image_size(mesh.width_mm, mesh.height_mm);
-    if (open.size() >= size_t(std::max(1, config.max_open_studies))) {
-      auto oldest = std::min_element(open.begin(), open.end(), [](const auto& a, const auto& b) {
-        return a.second->last_used < b.second->last_used;
-      });
-      evicted = std::move(oldest->second);
-      open.erase(oldest);
-      ++studies_closed;
-    }
-    s->last_used = ++open_clock;
-    open[id] = s;
     return s;
   }
 
@@ -401,6 +438,7 @@ struct Service::Impl {
                               {"colonflat_renders_refused_total", double(g.refused)},
                               {"colonflat_job_queue_depth", double(jobs.queue_depth())},
                               {"colonflat_open_studies", double(open_count())},
+                              {"colonflat_studies_opened_total", double(studies_opened)},
                               {"colonflat_studies_closed_total", double(studies_closed)}}),
           "text/plain; version=0.0.4");
     });

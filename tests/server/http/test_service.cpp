@@ -474,6 +474,19 @@ TEST_F(Service, StudiesBeyondTheOpenLimitCloseAndReopenOnTheirNextRequest) {
   const std::string after = c.Get("/metrics")->body;
   EXPECT_EQ(metric(after, "colonflat_open_studies"), 1);  // --max-open-studies 1
   EXPECT_EQ(metric(after, "colonflat_studies_closed_total"), closed_before + 2);
+  // Eight requests at once for the study just closed: one load serves them all.
+  const double opened_before = metric(after, "colonflat_studies_opened_total");
+  std::atomic<int> served{0};
+  std::vector<std::thread> readers;
+  for (int k = 0; k < 8; ++k)
+    readers.emplace_back([&, k] {
+      auto r = server_->client().Get("/iiif/3/" + other + "/0," + std::to_string(768 + 256 * k) +
+                                     ",256,256/32,/0/default.jpg");
+      if (r && r->status == 200) ++served;
+    });
+  for (auto& t : readers) t.join();
+  EXPECT_EQ(served.load(), 8);
+  EXPECT_EQ(metric(c.Get("/metrics")->body, "colonflat_studies_opened_total"), opened_before + 1);
   EXPECT_EQ(c.Delete("/api/v1/studies/" + other)->status, 204);
 }
 
