@@ -9,9 +9,10 @@ target_include_directories(colonflat_app PUBLIC ${PROJECT_SOURCE_DIR})
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
+pkg_check_modules(CRYPTO REQUIRED IMPORTED_TARGET libcrypto)  # SHA-256 of content versions
 find_package(SQLite3 REQUIRED)
 target_link_libraries(colonflat_app PUBLIC colonflat_core CLI11::CLI11 PkgConfig::HTTPLIB
-  SQLite::SQLite3 PkgConfig::LIBZIP Threads::Threads)
+  SQLite::SQLite3 PkgConfig::LIBZIP PkgConfig::CRYPTO Threads::Threads)
 add_executable(colonflat main.cpp)
 target_link_libraries(colonflat PRIVATE colonflat_app)
 set_target_properties(colonflat PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

@@ -34,6 +34,7 @@
 #include "server/http/render_gate.hpp"
 #include "server/http/tile_cache.hpp"
 #include "server/jobs/job_runner.hpp"
+#include "server/store/content_version.hpp"
 #include "server/store/study_store.hpp"
 #include "server/store/zip_import.hpp"
 
@@ -51,6 +52,7 @@ struct OpenStudy {
   std::shared_ptr<const StudyView> view;
   std::unique_ptr<render::Renderer> renderer;
   render::FlatImageSize full;  ///< the IIIF image: render::flat_image_size of the rectangle
+  std::string version;  ///< study_content_version: the flattening and the renderer
   uint64_t last_used = 0;      ///< Impl::open_clock at the latest request; guarded by open_mutex
 };
 
@@ -289,6 +291,21 @@ struct Service::Impl {
     return record_json(r, it->second);
   }
 
+  // Drops what the service keeps of a study that changes or goes: its open state, its metrics
+  // and its cached tiles.
+  void forget_open(const std::string& id) {
+    std::shared_ptr<OpenStudy> closing;  // freed after the lock
+    {
+      std::lock_guard lock(open_mutex);
+      if (auto it = open.find(id); it != open.end()) {
+        closing = std::move(it->second);
+        open.erase(it);
+      }
+      ready_metrics.erase(id);
+    }
+    tiles.erase_prefix(id + "/");
+  }
+
   size_t open_count() {
     std::lock_guard lock(open_mutex);
     return open.size();
@@ -388,6 +405,8 @@ struct Service::Impl {
     const auto& mesh = s->view->segments.front().scene->mesh;
     s->renderer->set_scene(s->view->segments.front().scene);
     s->full = render::flat_image_size(mesh.width_mm, mesh.height_mm);
+    s->version = study_content_version(
+        store.study_dir(id), std::string(render::kRendererVersion) + "\n" + s->renderer->device());
     return s;
   }
 
@@ -463,14 +482,23 @@ struct Service::Impl {
       const std::string id = req.matches[1];
       // The tombstone first: from here no job's late write can make the study ready again.
       if (!store.mark_deleted(id)) throw NotFound("no study '" + id + "'");
-      {
-        std::lock_guard lock(open_mutex);
-        open.erase(id);
-        ready_metrics.erase(id);
-      }
-      tiles.erase_prefix(id + "/");
+      forget_open(id);
       jobs.remove_deleted(id);
       res.status = 204;
+    });
+    // Flattens a finished study again (after an upgrade, say): a new content version, so new
+    // tile URLs and ETags; the old version's tiles are gone.
+    http.Post(study + "/reflatten", [this](const httplib::Request& req, httplib::Response& res) {
+      const std::string id = req.matches[1];
+      if (!store.queue_again(id)) {
+        const auto r = store.get(id);
+        if (!r) throw NotFound("no study '" + id + "'");
+        throw Conflict("study '" + id + "' is " + to_string(r->status) +
+                       ": only a ready, failed or cancelled study is flattened again");
+      }
+      forget_open(id);
+      jobs.enqueue(id);
+      send_json(res, record(*store.get(id)), 202);
     });
     http.Post(study + "/cancel", [this](const httplib::Request& req, httplib::Response& res) {
       if (!jobs.cancel(req.matches[1]))
@@ -585,15 +613,20 @@ struct Service::Impl {
 
   // IIIF Image API 3.0 and the XYZ pyramid: the same tiles, the same cache.
   void tile_routes(const std::string& study) {
-    const std::string iiif = R"(/iiif/3/([0-9a-f]{16}))";
+    // The identifier is the study, optionally with its content version: {id}~{version}, the
+    // form info.json gives, whose tiles never change (immutable); a tile of another version is
+    // gone (404) once the study was flattened again.
+    const std::string iiif = R"(/iiif/3/([0-9a-f]{16})(?:~([0-9a-f]{16}))?)";
     http.Get(study + R"(/tiles/(\d+)/(\d+)/(\d+)\.(png|jpg|webp))",
              [this](const httplib::Request& req, httplib::Response& res) { xyz_tile(req, res); });
     http.Get(iiif, [](const httplib::Request& req, httplib::Response& res) {
       res.set_redirect(req.path + "/info.json", 303);  // IIIF level 1: the base URI leads to info
     });
     http.Get(iiif + "/info.json", [this](const httplib::Request& req, httplib::Response& res) {
-      const auto s = opened(req.matches[1]);
-      const std::string base = public_origin(req) + "/iiif/3/" + std::string(req.matches[1]);
+      const auto s = opened_at(req.matches[1], req.matches[2]);
+      const std::string base =
+          public_origin(req) + "/iiif/3/" + std::string(req.matches[1]) + "~" + s->version;
+      res.set_header("Cache-Control", "no-cache");  // it names the current version
       res.set_content(info_json(base, s->full.width, s->full.height, IiifLimits{},
                                 render::flat_tile_qualities())
                           .dump(),
@@ -704,18 +737,29 @@ struct Service::Impl {
 
   void iiif_image(const httplib::Request& req, httplib::Response& res) {
     const std::string id = req.matches[1];
-    const auto s = opened(id);
+    const auto s = opened_at(id, req.matches[2]);
     serve_tile(req, res, id, *s,
-               parse_image_request(req.matches[2].str(), req.matches[3].str(), req.matches[4].str(),
-                                   req.matches[5].str(), s->full.width, s->full.height,
-                                   IiifLimits{}, render::flat_tile_qualities()));
+               parse_image_request(req.matches[3].str(), req.matches[4].str(), req.matches[5].str(),
+                                   req.matches[6].str(), s->full.width, s->full.height,
+                                   IiifLimits{}, render::flat_tile_qualities()),
+               req.matches[2].length() > 0);
+  }
+
+  // The open study, checked against the content version a URL carries (empty: none).
+  std::shared_ptr<OpenStudy> opened_at(const std::string& id, const std::string& version) {
+    auto s = opened(id);
+    if (!version.empty() && version != s->version)
+      throw NotFound("version " + version + " of study '" + id + "' is gone (now " + s->version +
+                     "): it was flattened again or the renderer changed; fetch info.json again");
+    return s;
   }
 
   // The XYZ pyramid: 256-pixel tiles, level z_max at full resolution, each level below half the
   // one above; edge tiles are as big as what is left of the image. The same tiles as IIIF's.
   void xyz_tile(const httplib::Request& req, httplib::Response& res) {
     const std::string id = req.matches[1];
-    const auto s = opened(id);
+    const std::string version = req.has_param("v") ? req.get_param_value("v") : "";
+    const auto s = opened_at(id, version);
     const auto number = [](const std::string& text) {
       if (text.empty() || text.size() > 9)
         throw InvalidInputError("bad tile coordinate '" + text + "'");
@@ -739,19 +783,21 @@ struct Service::Impl {
                parse_image_request(region,
                                    std::to_string(tile->width) + "," + std::to_string(tile->height),
                                    "0", quality + "." + std::string(req.matches[5]), s->full.width,
-                                   s->full.height, IiifLimits{}, render::flat_tile_qualities()));
+                                   s->full.height, IiifLimits{}, render::flat_tile_qualities()),
+               !version.empty());
   }
 
+  // A tile: `versioned` when its URL names the content version (then it never changes).
   void serve_tile(const httplib::Request& req, httplib::Response& res, const std::string& id,
-                  const OpenStudy& study, const IiifImageRequest& r) {
+                  const OpenStudy& study, const IiifImageRequest& r, bool versioned) {
     const OpenStudy* s = &study;  // the handlers' shared_ptr keeps it alive
-    // One tag for every spelling of the same tile (IIIF's canonical form); a ready study's tiles
-    // never change.
+    // One tag for every spelling of the same tile (IIIF's canonical form) of this flattening
+    // drawn by this renderer: a new flattening or renderer changes it.
     const std::string canonical =
         canonical_request_path(r, s->full.width, s->full.height, IiifLimits{});
-    const std::string etag =
-        "\"" + id + "-" + std::to_string(std::hash<std::string>{}(canonical)) + "\"";
-    res.set_header("Cache-Control", "public, max-age=31536000, immutable");
+    const std::string etag = "\"" + sha256_hex(s->version + "\n" + canonical).substr(0, 32) + "\"";
+    res.set_header("Cache-Control",
+                   versioned ? "public, max-age=31536000, immutable" : "public, no-cache");
     res.set_header("ETag", etag);
     if (req.get_header_value("If-None-Match") == etag) {
       res.status = 304;
@@ -761,7 +807,7 @@ struct Service::Impl {
     const render::FlatRequest f = render::flat_tile_request(
         mesh.width_mm, mesh.height_mm, s->full, {r.region.x, r.region.y, r.region.w, r.region.h},
         r.width, r.height, r.quality);
-    const auto bytes = tiles.get(id + "/" + canonical, [&] {
+    const auto bytes = tiles.get(id + "/" + s->version + "/" + canonical, [&] {
       const auto start = std::chrono::steady_clock::now();
       render::RgbaImage image;
       {

@@ -217,6 +217,10 @@ bool StudyStore::cancel(const std::string& id) {
 bool StudyStore::requeue(const std::string& id) {
   return transition(id, "'running'", "status = 'queued'");
 }
+bool StudyStore::queue_again(const std::string& id) {
+  return transition(id, "'ready', 'failed', 'cancelled'",
+                    "status = 'queued', stage = '', progress = 0, error = ''");
+}
 bool StudyStore::mark_deleted(const std::string& id) {
   return transition(id, "'queued', 'running', 'ready', 'failed', 'cancelled'",
                     "status = 'deleted'");

@@ -63,6 +63,8 @@ class StudyStore {
   bool set_failed(const std::string& id, const std::string& error);  ///< running → failed
   bool cancel(const std::string& id);    ///< queued | running → cancelled
   bool requeue(const std::string& id);   ///< running → queued
+  /// ready | failed | cancelled → queued, progress and error cleared: to flatten it again.
+  bool queue_again(const std::string& id);
   bool mark_deleted(const std::string& id);  ///< any other state → deleted
   /// Removes a deleted study's record, annotations and files; false if it is not deleted (or
   /// another call removed it). Call it only when no job works on the study.

@@ -119,7 +119,8 @@ TEST_F(Service, InfoJsonDescribesAnImageService3AtFullResolution) {
   auto proxied = server_->client().Get(
       iiif("info.json"), {{"X-Forwarded-Proto", "https"}, {"Host", "colon.example.org"}});
   ASSERT_TRUE(proxied);
-  EXPECT_EQ(body_json(proxied)["id"], "https://colon.example.org/iiif/3/" + *id_);
+  const std::string id = body_json(proxied)["id"];
+  EXPECT_EQ(id.rfind("https://colon.example.org/iiif/3/" + *id_ + "~", 0), 0u) << id;
 }
 
 TEST_F(Service, TilesDecodeAtTheirSizeAtSeveralLevelsAndFormats) {
@@ -161,16 +162,28 @@ TEST_F(Service, XyzPyramidServesTheSameTilesAsIiif) {
   expect_problem(c.Get(api("/tiles/0/5/0.png")), 404, "outside");
 }
 
+// The study's identifier alone: revalidated (no-cache, ETag, 304). With the content version that
+// info.json names: the same tile and ETag, immutable.
 TEST_F(Service, TilesCarryAnETagAndAnswer304) {
   auto c = server_->client();
   auto first = c.Get(iiif("0,0,256,256/256,/0/default.jpg"));
   ASSERT_TRUE(first);
   const std::string etag = first->get_header_value("ETag");
   ASSERT_FALSE(etag.empty());
-  EXPECT_NE(first->get_header_value("Cache-Control").find("immutable"), std::string::npos);
+  EXPECT_EQ(first->get_header_value("Cache-Control"), "public, no-cache");
   auto again = c.Get(iiif("0,0,256,256/256,/0/default.jpg"), {{"If-None-Match", etag}});
   ASSERT_TRUE(again);
   EXPECT_EQ(again->status, 304);
+  const std::string base = body_json(c.Get(iiif("info.json")))["id"];
+  const std::string versioned = base.substr(base.find("/iiif/3/")) + "/0,0,256,256/256,/0/default.jpg";
+  auto pinned = c.Get(versioned);
+  ASSERT_TRUE(pinned);
+  ASSERT_EQ(pinned->status, 200) << pinned->body;
+  EXPECT_EQ(pinned->get_header_value("ETag"), etag);
+  EXPECT_NE(pinned->get_header_value("Cache-Control").find("immutable"), std::string::npos);
+  EXPECT_EQ(pinned->body, first->body);
+  expect_problem(c.Get("/iiif/3/" + *id_ + "~0123456789abcdef/0,0,256,256/256,/0/default.jpg"), 404,
+                 "is gone");
 }
 
 TEST_F(Service, IiifErrorsAreProblemsNotCrashes) {
@@ -452,6 +465,45 @@ TEST_F(Service, ReadyStudiesAndAnnotationsServeAgainAfterARestart) {
 double metric(const std::string& text, const std::string& name) {
   const size_t at = text.find("\n" + name + " ");
   return at == std::string::npos ? -1 : std::stod(text.substr(at + name.size() + 2));
+}
+
+// Flattened again, a study gets a new content version: info.json names it, its tiles' ETags
+// change (a browser's old validator gets the new tile, not a 304), and the old version's URLs
+// are gone, so no stale tile is served from either the service's cache or a browser's.
+TEST_F(Service, AStudyFlattenedAgainChangesItsTilesValidators) {
+  auto c = server_->client();
+  const json request = {{"path", phantom_->filename().string() + "/ct.nii.gz"}};
+  const std::string id = body_json(c.Post("/api/v1/studies", request.dump(), "application/json"))["id"];
+  wait_ready(id);
+  const std::string tile = "/0,0,256,256/128,/0/default.jpg";
+  const auto base_of = [&] {
+    const std::string b = body_json(c.Get("/iiif/3/" + id + "/info.json"))["id"];
+    return b.substr(b.find("/iiif/3/"));
+  };
+  const std::string before = base_of();
+  auto old_tile = c.Get("/iiif/3/" + id + tile);
+  ASSERT_TRUE(old_tile);
+  ASSERT_EQ(old_tile->status, 200);
+  const std::string old_etag = old_tile->get_header_value("ETag");
+  expect_problem(c.Post("/api/v1/studies/0123456789abcdef/reflatten", "", "application/json"), 404,
+                 "no study");
+  auto again = c.Post("/api/v1/studies/" + id + "/reflatten", "", "application/json");
+  ASSERT_TRUE(again);
+  ASSERT_EQ(again->status, 202) << again->body;
+  const std::string status = body_json(again)["status"];
+  EXPECT_TRUE(status == "queued" || status == "running") << status;
+  expect_problem(c.Post("/api/v1/studies/" + id + "/reflatten", "", "application/json"), 409,
+                 "only a ready");
+  wait_ready(id);
+  const std::string after = base_of();
+  EXPECT_NE(after, before);
+  auto new_tile = c.Get("/iiif/3/" + id + tile, {{"If-None-Match", old_etag}});
+  ASSERT_TRUE(new_tile);
+  EXPECT_EQ(new_tile->status, 200) << "the old validator must not match";
+  EXPECT_NE(new_tile->get_header_value("ETag"), old_etag);
+  expect_problem(c.Get(before + tile), 404, "is gone");
+  EXPECT_EQ(c.Get(after + tile)->status, 200);
+  EXPECT_EQ(c.Delete("/api/v1/studies/" + id)->status, 204);
 }
 
 TEST_F(Service, StudiesBeyondTheOpenLimitCloseAndReopenOnTheirNextRequest) {
