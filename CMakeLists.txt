@@ -11,11 +11,22 @@ endif()
 
 option(COLONFLAT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(COLONFLAT_BENCH "Build the benchmarks in bench/" ON)
+# ThreadSanitizer build of the server's concurrency parts only (tests/tsan): the job runner, the
+# store's transitions, the render gate and the tile cache with their tests, nothing else.
+option(COLONFLAT_TSAN "Build only the ThreadSanitizer tests of the server's concurrency" OFF)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 if(COLONFLAT_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+endif()
+
+if(COLONFLAT_TSAN)
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
+  enable_testing()
+  add_subdirectory(tests/tsan)
+  return()
 endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)

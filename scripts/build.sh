@@ -2,6 +2,7 @@
 # Configures and builds one configuration: scripts/build.sh [release|asan]
 #   release -> build/       (Release, what the demo and benchmarks run)
 #   asan    -> build-asan/  (AddressSanitizer + UndefinedBehaviorSanitizer, unit tests only)
+#   tsan    -> build-tsan/  (ThreadSanitizer: the server's concurrency tests only, tests/tsan)
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 config=${1:-release}
@@ -9,7 +10,8 @@ jobs=${COLONFLAT_JOBS:-$(nproc)}
 case "$config" in
   release) dir=build; flags=(-DCMAKE_BUILD_TYPE=Release) ;;
   asan) dir=build-asan; flags=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DCOLONFLAT_SANITIZE=ON) ;;
-  *) echo "usage: scripts/build.sh [release|asan]" >&2; exit 2 ;;
+  tsan) dir=build-tsan; flags=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DCOLONFLAT_TSAN=ON) ;;
+  *) echo "usage: scripts/build.sh [release|asan|tsan]" >&2; exit 2 ;;
 esac
 cmake -S . -B "$dir" -G Ninja "${flags[@]}" >/dev/null
 cmake --build "$dir" -j "$jobs"

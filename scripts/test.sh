@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
 # The whole test suite, exactly as CI runs it: installs dependencies, builds, runs every test,
+# then runs the server's concurrency tests under ThreadSanitizer (a build of those parts only),
 # then rebuilds with ASan+UBSan and runs the unit tests (label 'unit') again under the sanitizers.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -7,6 +8,10 @@ cd "$(dirname "${BASH_SOURCE[0]}")/.."
 ./scripts/build.sh release
 ctest --test-dir build --output-on-failure -j "$(nproc)"
 if [[ "${COLONFLAT_SKIP_SANITIZERS:-0}" != 1 ]]; then
+  # ThreadSanitizer over the server's concurrency parts (job runner, store, render gate, tile
+  # cache) and their race tests: a small build of its own (tests/tsan), about a minute.
+  ./scripts/build.sh tsan
+  TSAN_OPTIONS=halt_on_error=1 ctest --test-dir build-tsan --output-on-failure -j "$(nproc)" -L tsan
   ./scripts/build.sh asan
   export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1
   export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1

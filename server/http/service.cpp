@@ -23,6 +23,7 @@
 #include "core/render/renderer.hpp"
 #include "core/study/flat_ruler.hpp"
 #include "core/study/linked_views.hpp"
+#include "core/study/precompute.hpp"
 #include "core/study/study_export.hpp"
 #include "core/study/study_scene.hpp"
 #include "server/dicomweb/dicomweb_client.hpp"

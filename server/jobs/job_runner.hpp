@@ -15,7 +15,7 @@
 #include <thread>
 #include <vector>
 
-#include "core/study/precompute.hpp"
+#include "core/common/progress.hpp"
 #include "server/store/study_store.hpp"
 
 namespace colonflat::server {
