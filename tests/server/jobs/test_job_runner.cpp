@@ -74,13 +74,11 @@ TEST(JobRunner, AJobRunsToReady) {
   EXPECT_TRUE(fs::exists(store.study_dir(id) / "study.json"));
 }
 
-// Cancelled after its files are published but before it is marked ready: it stays cancelled and
-// keeps no output (before: "ready" overwrote the cancel).
-TEST(JobRunner, ACancelJustBeforeReadyWins) {
-  testing::TempDir tmp;
-  StudyStore store(tmp.path());
+// Runs one study's job, cancelling it when the worker reaches the hook `point`; returns the
+// study's record once the worker has finished.
+StudyRecord cancelled_at(StudyStore& store, const std::string& point) {
   const std::string id = store.create("ct.nii").id;
-  Pause pause{"before ready", id};
+  Pause pause{point, id};
   {
     JobRunner jobs(store, 1, publishing_job(store), pause.hook());
     jobs.enqueue(id);
@@ -88,8 +86,16 @@ TEST(JobRunner, ACancelJustBeforeReadyWins) {
     EXPECT_TRUE(jobs.cancel(id));
     pause.resume.open();
   }  // joins the worker, which finishes the job
-  EXPECT_EQ(store.get(id)->status, StudyStatus::kCancelled);
-  EXPECT_FALSE(fs::exists(store.study_dir(id)));
+  EXPECT_FALSE(fs::exists(store.study_dir(id))) << "a cancelled study keeps no output";
+  return *store.get(id);
+}
+
+// Cancelled after its files are published but before it is marked ready: it stays cancelled and
+// keeps no output (before: "ready" overwrote the cancel).
+TEST(JobRunner, ACancelJustBeforeReadyWins) {
+  testing::TempDir tmp;
+  StudyStore store(tmp.path());
+  EXPECT_EQ(cancelled_at(store, "before ready").status, StudyStatus::kCancelled);
 }
 
 // Cancelled after a worker took it from the queue but before it started: it never runs (before:
@@ -98,18 +104,9 @@ TEST(JobRunner, ACancelJustBeforeReadyWins) {
 TEST(JobRunner, ACancelBeforeTheStartWins) {
   testing::TempDir tmp;
   StudyStore store(tmp.path());
-  const std::string id = store.create("ct.nii").id;
-  Pause pause{"before start", id};
-  {
-    JobRunner jobs(store, 1, publishing_job(store), pause.hook());
-    jobs.enqueue(id);
-    pause.reached.wait();
-    EXPECT_TRUE(jobs.cancel(id));
-    pause.resume.open();
-  }
-  EXPECT_EQ(store.get(id)->status, StudyStatus::kCancelled);
-  EXPECT_EQ(store.get(id)->attempts, 0);
-  EXPECT_FALSE(fs::exists(store.study_dir(id)));
+  const StudyRecord r = cancelled_at(store, "before start");
+  EXPECT_EQ(r.status, StudyStatus::kCancelled);
+  EXPECT_EQ(r.attempts, 0);
 }
 
 // Deleted while the job runs, which then publishes its files: nothing of the study is left, no
