@@ -206,8 +206,8 @@ void bench_tiles(render::Renderer& renderer, const render::RenderScene& scene, i
 
 // The 256² tile's median per tile side on each renderer: llvmpipe (or the GPU) for every zoom,
 // the CPU ray caster, and the default policy (coarse tiles on the CPU on a software GPU).
-void bench_zooms(render::Renderer& default_renderer, std::shared_ptr<const render::RenderScene> scene,
-                 int count) {
+void bench_zooms(render::Renderer& default_renderer,
+                 std::shared_ptr<const render::RenderScene> scene, int count) {
   render::RendererOptions gpu_only, cpu_only;
   gpu_only.software_cpu_from_mm_per_pixel = 0;
   cpu_only.backend = render::Backend::kCpu;
@@ -215,15 +215,19 @@ void bench_zooms(render::Renderer& default_renderer, std::shared_ptr<const rende
   gpu.set_scene(scene);
   cpu.set_scene(scene);
   render::Renderer* renderers[] = {&gpu, &cpu, &default_renderer};
-  const auto requests = tile_requests(*scene, std::max(10, count), render::RenderMode::kEndoluminal);
+  const auto requests =
+      tile_requests(*scene, std::max(10, count), render::RenderMode::kEndoluminal);
   std::vector<Time> times[3][5];
   for (int k = 0; k < 3; ++k) {
     (void)renderers[k]->render_flat(requests[0]);
     for (size_t i = 0; i < requests.size(); ++i)
       times[k][i % 5].push_back(timed([&] { (void)renderers[k]->render_flat(requests[i]); }));
   }
-  std::printf("\n| tile side | GPU path (%s) wall / CPU | CPU ray caster wall / CPU | default wall / CPU |\n"
-              "|---|---|---|---|\n", gpu.device().substr(0, 40).c_str());
+  std::printf(
+      "\n| tile side | GPU path (%s) wall / CPU | CPU ray caster wall / CPU | default wall / CPU "
+      "|\n"
+      "|---|---|---|---|\n",
+      gpu.device().substr(0, 40).c_str());
   for (int zoom = 0; zoom < 5; ++zoom) {
     std::printf("| %d mm |", 8 << zoom);
     for (auto& by_zoom : times) {

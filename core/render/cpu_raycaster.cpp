@@ -401,8 +401,8 @@ bool interpolate(const PreparedScene& ps, const Eigen::VectorXf* scalar, double 
                             w[2] * m.positions.row(ic).cast<double>();
   out.p = p.cast<float>().transpose();
   out.s = float(w[0] * m.camera_s[ia] + w[1] * m.camera_s[ib] + w[2] * m.camera_s[ic]);
-  out.scalar = scalar ? float(w[0] * (*scalar)[ia] + w[1] * (*scalar)[ib] + w[2] * (*scalar)[ic])
-                      : 0.0f;
+  out.scalar =
+      scalar ? float(w[0] * (*scalar)[ia] + w[1] * (*scalar)[ib] + w[2] * (*scalar)[ic]) : 0.0f;
   return true;
 }
 

@@ -29,7 +29,9 @@ struct FlatSurfaceImage {
   /// nu · nv: 1 where a face of the mesh lies under the node. An uncovered node holds the p and
   /// s of a covered neighbour, so that interpolation next to the mesh's edge stays on the wall.
   std::vector<float> covered;
-  [[nodiscard]] double spacing_mm() const { return std::max(width_mm / (nu - 1), height_mm / (nv - 1)); }
+  [[nodiscard]] double spacing_mm() const {
+    return std::max(width_mm / (nu - 1), height_mm / (nv - 1));
+  }
 };
 
 /// Samples `mesh` (indexed by `grid`, built from it) at the nodes. Shapes: as FlatSurfaceImage.

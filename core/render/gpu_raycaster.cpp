@@ -92,7 +92,7 @@ struct GpuRayCaster::Impl {
   // The flat view's first pass: p and s (RGBA32F), overlay scalar and coverage (RG32F).
   GLuint surface_fbo = 0, surface_tex = 0, surface_scalar_tex = 0;
   GLuint surface_image_tex = 0, surface_covered_tex = 0;  // the scene's FlatSurfaceImage
-  Eigen::Vector4f surface_map = Eigen::Vector4f::Zero();    // uv -> its texture coordinate
+  Eigen::Vector4f surface_map = Eigen::Vector4f::Zero();  // uv -> its texture coordinate
   int fbo_w = 0, fbo_h = 0;
   int camera_count = 0;
   bool skip_valid = false;
@@ -118,9 +118,9 @@ struct GpuRayCaster::Impl {
       ScopedCurrent current(context);
       for (auto& [key, p] : programs) gl.glDeleteProgram(p.id);
       for (auto& [name, b] : scalar_buffers) gl.glDeleteBuffers(1, &b);
-      const GLuint textures[] = {volume_tex,         skip_tex,          camera_tex,
-                                 gradient_tex,       surface_tex,       surface_scalar_tex,
-                                 surface_image_tex,  surface_covered_tex};
+      const GLuint textures[] = {volume_tex,        skip_tex,           camera_tex,
+                                 gradient_tex,      surface_tex,        surface_scalar_tex,
+                                 surface_image_tex, surface_covered_tex};
       gl.glDeleteTextures(8, textures);
       const GLuint buffers[] = {camera_buffer, vertex_buffer, index_buffer};
       gl.glDeleteBuffers(3, buffers);
@@ -341,11 +341,10 @@ struct GpuRayCaster::Impl {
   void upload_surface_image(const FlatSurfaceImage& im) {
     const GLint max2d = get_int(GL_MAX_TEXTURE_SIZE);
     if (im.nu > max2d || im.nv > max2d)
-      throw Error("the flat surface image (" + std::to_string(im.nu) + "×" +
-                  std::to_string(im.nv) + ") exceeds the GPU's texture size " +
-                  std::to_string(max2d));
-    upload_surface_texture(kSurfaceImageUnit, surface_image_tex, GL_RGBA32F, im.nu, im.nv,
-                           GL_RGBA, im.p_s.data());
+      throw Error("the flat surface image (" + std::to_string(im.nu) + "×" + std::to_string(im.nv) +
+                  ") exceeds the GPU's texture size " + std::to_string(max2d));
+    upload_surface_texture(kSurfaceImageUnit, surface_image_tex, GL_RGBA32F, im.nu, im.nv, GL_RGBA,
+                           im.p_s.data());
     std::vector<uint8_t> covered(im.covered.size());
     for (size_t k = 0; k < covered.size(); ++k) covered[k] = im.covered[k] > 0 ? 255 : 0;
     upload_surface_texture(kSurfaceCoveredUnit, surface_covered_tex, GL_R8, im.nu, im.nv, GL_RED,
@@ -445,8 +444,8 @@ struct GpuRayCaster::Impl {
     gl.glFramebufferTexture(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, surface_tex, 0);
     gl.glFramebufferTexture(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT1, surface_scalar_tex, 0);
     if (gl.glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
-      throw Error("the flat surface target " + std::to_string(fbo_w) + "×" +
-                  std::to_string(fbo_h) + " is incomplete");
+      throw Error("the flat surface target " + std::to_string(fbo_w) + "×" + std::to_string(fbo_h) +
+                  " is incomplete");
   }
 
   // Binds the flat view's first-pass target (p, s; scalar, coverage), at least w × h, cleared.
@@ -565,8 +564,8 @@ struct GpuRayCaster::Impl {
     for (const Chunk& c : chunks(r.width, r.height, chunk_px)) {
       if (from_image) {
         bind_target(c.w, c.h);
-        gl.glUniform4f(location(p, "u_pixel_uv"), float(r.u0 + c.x0 * du),
-                       float(r.v0 + c.y0 * dv), float(du), float(dv));
+        gl.glUniform4f(location(p, "u_pixel_uv"), float(r.u0 + c.x0 * du), float(r.v0 + c.y0 * dv),
+                       float(du), float(dv));
         gl.glBindVertexArray(empty_vao);
         gl.glDrawArrays(GL_TRIANGLES, 0, 3);
         read_back(GL_COLOR_ATTACHMENT0, GL_RGBA, GL_UNSIGNED_BYTE, c, r.width,

@@ -2,9 +2,9 @@
 
 #include <omp.h>
 
+#include <atomic>
 #include <cmath>
 #include <cstdio>
-#include <atomic>
 #include <mutex>
 
 #include "core/common/errors.hpp"
@@ -55,7 +55,7 @@ struct Renderer::Impl {
   // one it also guards the scene's lazily built caches (skip distances, gradient).
   std::mutex cpu_mutex;
   mutable std::mutex state_mutex;
-  std::unique_ptr<detail::GpuRayCaster> gpu;  // guarded by gpu_mutex
+  std::unique_ptr<detail::GpuRayCaster> gpu;     // guarded by gpu_mutex
   std::shared_ptr<detail::PreparedScene> scene;  // guarded by state_mutex; swapped whole
   std::atomic<bool> has_gpu{false};              // gpu != null, readable without gpu_mutex
   std::atomic<bool> coarse_on_cpu{false};        // see wants_cpu_lane
@@ -87,7 +87,8 @@ struct Renderer::Impl {
   // Whether a flat request goes to the CPU ray caster: always without a GPU; on a software GPU
   // (llvmpipe) for coarse tiles, whose time there grows with their footprint.
   [[nodiscard]] bool wants_cpu_lane(const FlatRequest& r) const {
-    return !has_gpu || (coarse_on_cpu && flat_pixel_mm(r) >= options.software_cpu_from_mm_per_pixel);
+    return !has_gpu ||
+           (coarse_on_cpu && flat_pixel_mm(r) >= options.software_cpu_from_mm_per_pixel);
   }
 
   std::shared_ptr<detail::PreparedScene> current_scene() const {

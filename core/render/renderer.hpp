@@ -28,7 +28,8 @@ enum class Backend {
 /// What the renderer draws, as a version: a change that alters rendered pixels gives it a new
 /// value. It is part of every tile's validator (ETag) and versioned URL in the service.
 inline constexpr const char* kRendererVersion =
-    "colonflat-render 2026-12-20: cubic B-spline gradient, two-pass flat view, 0.25 mm surface image";
+    "colonflat-render 2026-12-20: cubic B-spline gradient, two-pass flat view, 0.25 mm surface "
+    "image";
 
 /// "auto", "gpu" or "cpu" (exactly, lower case); InvalidInputError naming the accepted values
 /// otherwise.

@@ -39,10 +39,10 @@ struct Overloaded : HttpError {
 /// Writes the problem for status and detail.
 void send_problem(httplib::Response& res, int status, const std::string& detail);
 
-/// The problem for an exception: HttpError (with its Retry-After) and IiifError their status, DicomWebError 502 with
-/// `pacs_status` (the PACS's HTTP status, null if unreachable), InvalidInputError 400,
-/// TopologyError and SolverError 422, std::bad_alloc 503, IoError and anything else 500 (the
-/// detail of an unexpected exception is logged, not sent).
+/// The problem for an exception: HttpError (with its Retry-After) and IiifError their status,
+/// DicomWebError 502 with `pacs_status` (the PACS's HTTP status, null if unreachable),
+/// InvalidInputError 400, TopologyError and SolverError 422, std::bad_alloc 503, IoError and
+/// anything else 500 (the detail of an unexpected exception is logged, not sent).
 void send_problem_for(httplib::Response& res, std::exception_ptr error);
 
 }  // namespace colonflat::server

@@ -36,7 +36,7 @@ class RenderGate {
   [[nodiscard]] Pass enter();
 
   struct Stats {
-    int rendering = 0, waiting = 0;  ///< now
+    int rendering = 0, waiting = 0;      ///< now
     uint64_t admitted = 0, refused = 0;  ///< since the start
   };
   [[nodiscard]] Stats stats() const;

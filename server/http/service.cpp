@@ -53,7 +53,7 @@ struct OpenStudy {
   std::shared_ptr<const StudyView> view;
   std::unique_ptr<render::Renderer> renderer;
   render::FlatImageSize full;  ///< the IIIF image: render::flat_image_size of the rectangle
-  std::string version;  ///< study_content_version: the flattening and the renderer
+  std::string version;         ///< study_content_version: the flattening and the renderer
   uint64_t last_used = 0;      ///< Impl::open_clock at the latest request; guarded by open_mutex
 };
 
@@ -198,7 +198,7 @@ struct Service::Impl {
   std::map<std::string, std::shared_ptr<OpenStudy>> open;  // at most config.max_open_studies
   // Studies being opened, by one loader each; other requests for them wait on its future.
   std::map<std::string, std::shared_future<std::shared_ptr<OpenStudy>>> loading;
-  uint64_t open_clock = 0;                                 // guarded by open_mutex
+  uint64_t open_clock = 0;  // guarded by open_mutex
   std::atomic<uint64_t> studies_closed{0}, studies_opened{0};
   std::map<std::string, json> ready_metrics;  // study.json's summary, read once per ready study
 
@@ -213,7 +213,8 @@ struct Service::Impl {
         tiles(config.tile_cache_bytes),
         access{config.read_tokens, config.write_tokens},
         render_gate(config.render_slots, config.render_queue) {
-    (void)render::parse_backend(config.render_backend);  // a wrong value fails the start, not a tile
+    (void)render::parse_backend(
+        config.render_backend);  // a wrong value fails the start, not a tile
     for (const auto& id : store.recover()) jobs.enqueue(id);
     guard();
     routes();

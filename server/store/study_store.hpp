@@ -59,10 +59,10 @@ class StudyStore {
   bool start(const std::string& id);  ///< queued → running; counts an attempt
   /// While running only: the stage and progress.
   bool set_progress(const std::string& id, const std::string& stage, double progress);
-  bool set_ready(const std::string& id);                            ///< running → ready
+  bool set_ready(const std::string& id);                             ///< running → ready
   bool set_failed(const std::string& id, const std::string& error);  ///< running → failed
-  bool cancel(const std::string& id);    ///< queued | running → cancelled
-  bool requeue(const std::string& id);   ///< running → queued
+  bool cancel(const std::string& id);   ///< queued | running → cancelled
+  bool requeue(const std::string& id);  ///< running → queued
   /// ready | failed | cancelled → queued, progress and error cleared: to flatten it again.
   bool queue_again(const std::string& id);
   bool mark_deleted(const std::string& id);  ///< any other state → deleted

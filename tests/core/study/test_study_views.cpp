@@ -258,8 +258,9 @@ TEST_F(StudyViews, CoarseTilesFromTheSurfaceImageShowThePolypsAsTheMeshDoes) {
                        mean_rgb(image, r, centre, 1.5 * radius, 3 * radius))
                           .norm();
       }
-      std::cout << (image_renderer.backend() == render::Backend::kGpu ? "gpu" : "cpu") << " polyp " << p.id << ": contrast at " << kPixelMm << " mm/px, mesh "
-                << contrast[0] << ", surface image " << contrast[1] << "\n";
+      std::cout << (image_renderer.backend() == render::Backend::kGpu ? "gpu" : "cpu") << " polyp "
+                << p.id << ": contrast at " << kPixelMm << " mm/px, mesh " << contrast[0]
+                << ", surface image " << contrast[1] << "\n";
       EXPECT_GE(contrast[1], 0.85 * contrast[0]);
       sum_mesh += contrast[0], sum_image += contrast[1];
     }

@@ -175,7 +175,8 @@ TEST_F(Service, TilesCarryAnETagAndAnswer304) {
   ASSERT_TRUE(again);
   EXPECT_EQ(again->status, 304);
   const std::string base = body_json(c.Get(iiif("info.json")))["id"];
-  const std::string versioned = base.substr(base.find("/iiif/3/")) + "/0,0,256,256/256,/0/default.jpg";
+  const std::string versioned =
+      base.substr(base.find("/iiif/3/")) + "/0,0,256,256/256,/0/default.jpg";
   auto pinned = c.Get(versioned);
   ASSERT_TRUE(pinned);
   ASSERT_EQ(pinned->status, 200) << pinned->body;
@@ -473,7 +474,8 @@ double metric(const std::string& text, const std::string& name) {
 TEST_F(Service, AStudyFlattenedAgainChangesItsTilesValidators) {
   auto c = server_->client();
   const json request = {{"path", phantom_->filename().string() + "/ct.nii.gz"}};
-  const std::string id = body_json(c.Post("/api/v1/studies", request.dump(), "application/json"))["id"];
+  const std::string id =
+      body_json(c.Post("/api/v1/studies", request.dump(), "application/json"))["id"];
   wait_ready(id);
   const std::string tile = "/0,0,256,256/128,/0/default.jpg";
   const auto base_of = [&] {

@@ -67,7 +67,8 @@ TEST(JobRunner, AJobRunsToReady) {
     JobRunner jobs(store, 1, publishing_job(store));
     jobs.enqueue(id);
     const auto deadline = std::chrono::steady_clock::now() + 10s;
-    while (store.get(id)->status != StudyStatus::kReady && std::chrono::steady_clock::now() < deadline)
+    while (store.get(id)->status != StudyStatus::kReady &&
+           std::chrono::steady_clock::now() < deadline)
       jobs.wait_for_change(jobs.version(), 100ms);
   }
   EXPECT_EQ(store.get(id)->status, StudyStatus::kReady);

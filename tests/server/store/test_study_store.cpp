@@ -53,7 +53,7 @@ TEST(StudyStore, SurvivesReopeningAndRecoversInterruptedJobs) {
     deleted = store.create("e.nii").id;
     fs::create_directories(store.input_dir(deleted));
     store.mark_deleted(deleted);  // its job was still running
-  }  // the process "dies" with two jobs running
+  }                               // the process "dies" with two jobs running
   StudyStore store(tmp.path());
   const std::vector<std::string> requeued = store.recover();
   EXPECT_EQ(requeued, (std::vector<std::string>{once, queued}));
