@@ -197,7 +197,14 @@ struct Service::Impl {
   std::mutex open_mutex;
   std::map<std::string, std::shared_ptr<OpenStudy>> open;  // at most config.max_open_studies
   // Studies being opened, by one loader each; other requests for them wait on its future.
-  std::map<std::string, std::shared_future<std::shared_ptr<OpenStudy>>> loading;
+  // A forget_open (re-flatten, delete) during the load drops the entry: its loader then does not
+  // cache what it read, which may be the old flattening.
+  struct Loading {
+    std::shared_future<std::shared_ptr<OpenStudy>> study;
+    uint64_t ticket = 0;  // which load: the entry may be a later one's
+  };
+  std::map<std::string, Loading> loading;
+  uint64_t load_tickets = 0;  // guarded by open_mutex
   uint64_t open_clock = 0;  // guarded by open_mutex
   std::atomic<uint64_t> studies_closed{0}, studies_opened{0};
   std::map<std::string, json> ready_metrics;  // study.json's summary, read once per ready study
@@ -304,6 +311,7 @@ struct Service::Impl {
         open.erase(it);
       }
       ready_metrics.erase(id);
+      loading.erase(id);
     }
     tiles.erase_prefix(id + "/");
   }
@@ -343,6 +351,7 @@ struct Service::Impl {
   std::shared_ptr<OpenStudy> opened(const std::string& id) {
     std::promise<std::shared_ptr<OpenStudy>> promise;
     std::shared_future<std::shared_ptr<OpenStudy>> pending;  // another request's load
+    uint64_t ticket = 0;                                     // this request's load
     {  // the hot path of every tile: no database query once the study is open
       std::lock_guard lock(open_mutex);
       if (auto it = open.find(id); it != open.end()) {
@@ -350,9 +359,9 @@ struct Service::Impl {
         return it->second;
       }
       if (auto it = loading.find(id); it != loading.end())
-        pending = it->second;
+        pending = it->second.study;
       else
-        loading.emplace(id, promise.get_future().share());
+        loading.emplace(id, Loading{promise.get_future().share(), ticket = ++load_tickets});
     }
     if (pending.valid()) return pending.get();  // its study, or its error
     try {
@@ -360,21 +369,30 @@ struct Service::Impl {
       std::shared_ptr<OpenStudy> evicted;  // freed after the lock: freeing a study takes time
       {
         std::lock_guard lock(open_mutex);
-        evicted = make_room();
-        s->last_used = ++open_clock;
-        open[id] = s;
-        loading.erase(id);
+        if (still_loading(id, ticket)) {
+          evicted = make_room();
+          s->last_used = ++open_clock;
+          open[id] = s;
+          loading.erase(id);
+        }
       }
       promise.set_value(s);
       return s;
     } catch (...) {
       {
         std::lock_guard lock(open_mutex);
-        loading.erase(id);
+        if (still_loading(id, ticket)) loading.erase(id);
       }
       promise.set_exception(std::current_exception());
       throw;
     }
+  }
+
+  // Whether `ticket`'s load of `id` is still the one registered (not forgotten meanwhile).
+  // Needs open_mutex.
+  bool still_loading(const std::string& id, uint64_t ticket) const {
+    const auto it = loading.find(id);
+    return it != loading.end() && it->second.ticket == ticket;
   }
 
   // The least recently used open study, taken out when the open studies are at their limit.
