@@ -205,7 +205,7 @@ struct Service::Impl {
   };
   std::map<std::string, Loading> loading;
   uint64_t load_tickets = 0;  // guarded by open_mutex
-  uint64_t open_clock = 0;  // guarded by open_mutex
+  uint64_t open_clock = 0;    // guarded by open_mutex
   std::atomic<uint64_t> studies_closed{0}, studies_opened{0};
   std::map<std::string, json> ready_metrics;  // study.json's summary, read once per ready study
 
