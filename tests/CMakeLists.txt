@@ -6,7 +6,8 @@ include(GoogleTest)
 # LABEL: unit (also run under the sanitizers) or integration (whole pipeline / real processes).
 function(colonflat_test_binary name dir label)
   file(GLOB SOURCES CONFIGURE_DEPENDS ${dir}/*.cpp)
-  if(NOT SOURCES)
+  # The sanitizer build runs only the unit tests: it does not compile the others.
+  if(NOT SOURCES OR (COLONFLAT_SANITIZE AND NOT label STREQUAL "unit"))
     return()
   endif()
   add_executable(${name} ${SOURCES})
@@ -55,7 +56,9 @@ endif()
 
 # The viewer in a real browser (Debian's Chromium through playwright-core from web/'s lockfile).
 find_program(NODE_EXECUTABLE node)
-if(NODE_EXECUTABLE)
+if(COLONFLAT_SANITIZE)
+  # the browser tests are integration tests: not run under the sanitizers
+elseif(NODE_EXECUTABLE)
   add_test(NAME web.viewer COMMAND ${NODE_EXECUTABLE} --test --test-reporter=spec
            ${CMAKE_CURRENT_SOURCE_DIR}/web/viewer.test.mjs)
   set_tests_properties(web.viewer PROPERTIES LABELS integration TIMEOUT 900

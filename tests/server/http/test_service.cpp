@@ -38,26 +38,53 @@ void expect_problem(const httplib::Result& r, int status, const std::string& nee
   EXPECT_NE(p["detail"].get<std::string>().find(needle), std::string::npos) << r->body;
 }
 
-// One server and one ready study for the whole suite (the precompute takes ~10 s).
+// One server and one ready study for the whole suite. CTest runs each test in its own process,
+// so the study is computed through the API once per build of the CLI (~10 s), its data directory
+// kept in the test-data cache, and each process starts its server on a copy of it.
 class Service : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new testing::TempDir();
     phantom_ = new fs::path(testing::small_phantom_dir());
+    const fs::path cached = ready_data_cache();
+    if (!fs::exists(cached)) compute_ready_data(cached);
+    fs::copy(cached, dir_->path() / "data", fs::copy_options::recursive);
     start();
-    auto c = server_->client();
-    const json request = {{"path", phantom_->filename().string() + "/ct.nii.gz"}};
-    auto r = c.Post("/api/v1/studies", request.dump(), "application/json");
-    ASSERT_TRUE(r);
-    ASSERT_EQ(r->status, 202) << r->body;
-    id_ = new std::string(body_json(r)["id"].get<std::string>());
-    wait_ready(*id_);
+    auto list = server_->client().Get("/api/v1/studies");
+    ASSERT_TRUE(list);
+    const json studies = body_json(list)["studies"];
+    ASSERT_EQ(studies.size(), 1u) << list->body;
+    ASSERT_EQ(studies[0]["status"], "ready") << list->body;
+    id_ = new std::string(studies[0]["id"].get<std::string>());
   }
   static void TearDownTestSuite() {
     delete server_;
     delete dir_;
     delete phantom_;
     delete id_;
+  }
+  /// Named after the CLI's build time: a rebuilt server never starts on an older one's study.
+  static fs::path ready_data_cache() {
+    const auto built = fs::last_write_time(COLONFLAT_CLI).time_since_epoch().count();
+    return fs::path(COLONFLAT_TEST_DATA_DIR) / ("service-ready-data-" + std::to_string(built));
+  }
+  /// Uploads the phantom through the API, waits until ready, stops the server (so the store is
+  /// closed) and publishes its data directory at `cached` atomically.
+  static void compute_ready_data(const fs::path& cached) {
+    start();
+    const json request = {{"path", phantom_->filename().string() + "/ct.nii.gz"}};
+    auto r = server_->client().Post("/api/v1/studies", request.dump(), "application/json");
+    ASSERT_TRUE(r);
+    ASSERT_EQ(r->status, 202) << r->body;
+    wait_ready(body_json(r)["id"].get<std::string>());
+    delete server_;
+    server_ = nullptr;
+    const fs::path tmp = temporary_sibling(cached);
+    fs::copy(dir_->path() / "data", tmp, fs::copy_options::recursive);
+    std::error_code ec;
+    fs::rename(tmp, cached, ec);  // another test process may have won the race: use its copy
+    if (ec) fs::remove_all(tmp, ec);
+    fs::remove_all(dir_->path() / "data");
   }
   static void start() {
     server_ = new ServerProcess({"--data", (dir_->path() / "data").string(), "--import-root",
