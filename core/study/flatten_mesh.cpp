@@ -9,7 +9,6 @@
 
 namespace colonflat {
 namespace fs = std::filesystem;
-using nlohmann::json;
 using namespace study_detail;
 
 PrecomputeResult run_flatten_mesh(const fs::path& mesh_path, const fs::path& study_dir,
@@ -18,10 +17,7 @@ PrecomputeResult run_flatten_mesh(const fs::path& mesh_path, const fs::path& stu
   StageClock clock(result);
   report_progress(progress, "reading the mesh", 0.0);
   SurfaceMesh mesh = clock.run("read", [&] { return read_mesh(mesh_path); });
-  const json input = {{"format", "mesh"},
-                      {"file", mesh_path.filename().string()},
-                      {"vertices", mesh.n_vertices()},
-                      {"faces", mesh.n_faces()}};
+  const StudyMeshInput input{mesh_path.filename().string(), mesh.n_vertices(), mesh.n_faces()};
   const TubeAnnulus tube =
       clock.run("topology", [&] { return make_tube_annulus(mesh, o.annulus, progress); });
   result.warnings = tube.warnings;
@@ -42,17 +38,18 @@ PrecomputeResult run_flatten_mesh(const fs::path& mesh_path, const fs::path& stu
   s.width_mm = flat.map.width;
   s.height_mm = flat.map.height;
   s.distortion = flat.map.distortion;
-  s.flattening = flattening_json(flat);
+  s.map = study_segment_map(flat);
   result.segments.push_back(std::move(s));
   clock.run("write", [&] {
     publish_study(study_dir, [&](const fs::path& staging) {
       write_ply(mesh, staging / "annulus-1.ply");
       write_flat_mesh(flat_mesh_file(flat), staging / "flat-1.ply");
       write_file_atomically(staging / "centerline.json", centerlines_json(result).dump() + "\n");
-      write_file_atomically(staging / "study.json", study_json(result, input).dump(2) + "\n");
+      write_study_document(staging / "study.json", study_document(result, input));
     });
   });
-  write_file_atomically(study_dir / "study.json", study_json(result, input).dump(2) + "\n");
+  // study.json was written before the write stage's own time was known: record it once more.
+  write_study_document(study_dir / "study.json", study_document(result, input));
   return result;
 }
 

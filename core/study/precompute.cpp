@@ -1,11 +1,9 @@
 #include "core/study/precompute.hpp"
 
 #include <chrono>
-#include <nlohmann/json.hpp>
 
 #include "core/common/atomic_file.hpp"
 #include "core/common/errors.hpp"
-#include "core/io/geometry_json.hpp"
 #include "core/io/nifti.hpp"
 #include "core/io/volume_io.hpp"
 #include "core/study/flat_mesh_file.hpp"
@@ -15,22 +13,23 @@
 
 namespace colonflat {
 namespace fs = std::filesystem;
-using nlohmann::json;
 using namespace study_detail;
 
 namespace {
 
-json ct_input_json(const Volume& ct, VolumeFormat format) {
+StudyCtInput ct_input(const Volume& ct, VolumeFormat format) {
   const StudyMetadata& m = ct.metadata();
   // Patient name and ID stay out: the study directory is served and logged; UIDs link to PACS.
-  return {{"format", to_string(format)},
-          {"volume", geometry_json(ct.geometry())},
-          {"modality", m.modality},
-          {"study_description", m.study_description},
-          {"series_description", m.series_description},
-          {"study_instance_uid", m.study_instance_uid},
-          {"series_instance_uid", m.series_instance_uid},
-          {"frame_of_reference_uid", m.frame_of_reference_uid}};
+  StudyCtInput in;
+  in.format = format;
+  in.volume = ct.geometry();
+  in.modality = m.modality;
+  in.study_description = m.study_description;
+  in.series_description = m.series_description;
+  in.study_instance_uid = m.study_instance_uid;
+  in.series_instance_uid = m.series_instance_uid;
+  in.frame_of_reference_uid = m.frame_of_reference_uid;
+  return in;
 }
 
 Volume label_volume_as_ct(const LabelVolume& labels) {
@@ -97,7 +96,7 @@ FlatMeshFile flatten(const SegmentSurfaces& surfaces, SegmentResult& s, const Pr
   s.width_mm = flat.map.width;
   s.height_mm = flat.map.height;
   s.distortion = flat.map.distortion;
-  s.flattening = flattening_json(flat);
+  s.map = study_segment_map(flat);
   return flat_mesh_file(flat);
 }
 
@@ -118,8 +117,7 @@ void write_study(const fs::path& dir, const PrecomputeResult& r, const Volume& c
     write_flat_mesh(f.flat, dir / ("flat-" + std::to_string(f.id) + ".ply"));
   }
   write_file_atomically(dir / "centerline.json", centerlines_json(r).dump() + "\n");
-  write_file_atomically(dir / "study.json",
-                        study_json(r, ct_input_json(ct, format)).dump(2) + "\n");
+  write_study_document(dir / "study.json", study_document(r, ct_input(ct, format)));
 }
 
 }  // namespace
@@ -176,8 +174,7 @@ PrecomputeResult run_precompute(const fs::path& input, const fs::path& study_dir
     });
   });
   // study.json was written before the write stage's own time was known: record it once more.
-  write_file_atomically(study_dir / "study.json",
-                        study_json(result, ct_input_json(ct, format)).dump(2) + "\n");
+  write_study_document(study_dir / "study.json", study_document(result, ct_input(ct, format)));
   return result;
 }
 

@@ -6,12 +6,11 @@
 #include <string>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
 #include "core/centerline/centerline.hpp"
 #include "core/common/progress.hpp"
 #include "core/conformal/conformal_map.hpp"
 #include "core/segmentation/segmentation.hpp"
+#include "core/study/study_document.hpp"
 #include "core/surface/lumen_surface.hpp"
 #include "core/topology/handles.hpp"
 
@@ -40,7 +39,7 @@ struct SegmentResult {
   Centerline centerline;
   double width_mm = 0, height_mm = 0;  ///< the flattened rectangle
   DistortionReport distortion;
-  nlohmann::json flattening;  ///< study.json's record of the map (flattening_json)
+  StudySegmentMap map;  ///< study.json's record of the map (study_segment_map)
 };
 
 struct PrecomputeResult {

@@ -61,39 +61,16 @@ FlatMeshFile flat_mesh_file(const FlattenedSegment& s) {
   return f;
 }
 
-nlohmann::json flattening_json(const FlattenedSegment& s) {
-  const DistortionReport& d = s.map.distortion;
-  const ConformalStats& c = s.map.stats;
-  nlohmann::json timings = nlohmann::json::object();
-  for (const auto& [step, seconds] : s.map.timings_s) timings[step] = seconds;
-  return {{"rectangle", {{"width", s.map.width}, {"height", s.map.height}}},
-          {"distortion",
-           {{"qc_mean", d.qc_mean},
-            {"qc_p95", d.qc_p95},
-            {"qc_max", d.qc_max},
-            {"flipped_faces", d.flipped_faces},
-            {"degenerate_faces", d.degenerate_faces},
-            {"area_log_mean", d.area_log_mean},
-            {"area_log_p5", d.area_log_p5},
-            {"area_log_p95", d.area_log_p95},
-            {"modulus", d.modulus},
-            {"coverage", d.coverage}}},
-          {"conformal",
-           {{"negative_weights", c.negative_weights},
-            {"chords_split", c.chords_split},
-            {"chords_flipped", c.chords_flipped},
-            {"caps_flipped", c.caps_flipped},
-            {"sliver_faces_trimmed", c.sliver_faces_trimmed},
-            {"boundary_edges_split", c.boundary_edges_split},
-            {"intrinsic_flips", c.intrinsic_flips},
-            {"refined_faces", c.refined_faces},
-            {"factor_nonzeros", c.factor_nonzeros},
-            {"factor_flops", c.factor_flops},
-            {"ordering", c.ordering},
-            {"conformal_energy", c.conformal_energy},
-            {"flat_vertices", s.map.mesh.n_vertices()},
-            {"flat_faces", s.map.mesh.n_faces()}}},
-          {"conformal_timings_s", timings}};
+StudySegmentMap study_segment_map(const FlattenedSegment& s) {
+  StudySegmentMap m;
+  m.width_mm = s.map.width;
+  m.height_mm = s.map.height;
+  m.distortion = s.map.distortion;
+  m.conformal = s.map.stats;
+  m.flat_vertices = s.map.mesh.n_vertices();
+  m.flat_faces = s.map.mesh.n_faces();
+  for (const auto& [step, seconds] : s.map.timings_s) m.timings_s[step] = seconds;
+  return m;
 }
 
 }  // namespace colonflat

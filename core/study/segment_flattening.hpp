@@ -1,13 +1,13 @@
 #pragma once
 // One colon segment from its annulus to the flat mesh the study keeps: the conformal map scaled
 // to the centerline's length, every vertex registered to a camera, the local distortion.
-#include <nlohmann/json.hpp>
 #include <optional>
 
 #include "core/camera/camera_registration.hpp"
 #include "core/centerline/centerline.hpp"
 #include "core/conformal/conformal_map.hpp"
 #include "core/study/flat_mesh_file.hpp"
+#include "core/study/study_document.hpp"
 
 namespace colonflat {
 
@@ -31,9 +31,8 @@ FlattenedSegment flatten_segment(const SurfaceMesh& annulus, SurfaceMesh::Halfed
 /// The flat-<id>.ply arrays of a flattened segment.
 FlatMeshFile flat_mesh_file(const FlattenedSegment& segment);
 
-/// study.json's record of the map: rectangle {width, height} (mm), distortion (the
-/// DistortionReport's fields), conformal (what the stage repaired, the factorization) and the
-/// map's step timings (s).
-nlohmann::json flattening_json(const FlattenedSegment& segment);
+/// study.json's record of the map: the rectangle (mm), the distortion, what the conformal stage
+/// repaired and its factorization, the flat mesh's size and the map's step timings (s).
+StudySegmentMap study_segment_map(const FlattenedSegment& segment);
 
 }  // namespace colonflat

@@ -1,6 +1,6 @@
 #pragma once
 // What every study directory holds whichever input it came from (a CT, or a mesh from another
-// tool): study.json's segment records, centerline.json, the stage clock, the atomic publication.
+// tool): study.json's document, centerline.json, the stage clock, the atomic publication.
 #include <chrono>
 #include <filesystem>
 #include <functional>
@@ -9,6 +9,7 @@
 #include <type_traits>
 
 #include "core/study/precompute.hpp"
+#include "core/study/study_document.hpp"
 
 namespace colonflat::study_detail {
 
@@ -40,9 +41,10 @@ class StageClock {
   PrecomputeResult& result_;
 };
 
-/// study.json (format colonflat-study/1): `input` describes where the study came from; the
-/// segments, their maps, handles, timings and warnings come from `result`.
-nlohmann::json study_json(const PrecomputeResult& result, nlohmann::json input);
+/// study.json's document: `input` describes where the study came from; the segments, their
+/// maps, handles, timings and warnings come from `result`. A flattened segment's files are
+/// annulus-<id>.ply and flat-<id>.ply.
+StudyDocument study_document(const PrecomputeResult& result, StudyInput input);
 
 /// centerline.json (format colonflat-centerline/1): the flattened segments' centerlines.
 nlohmann::json centerlines_json(const PrecomputeResult& result);

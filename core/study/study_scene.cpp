@@ -1,5 +1,6 @@
 #include "core/study/study_scene.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "core/common/atomic_file.hpp"
@@ -37,6 +38,17 @@ Centerline centerline_of(const json& centerlines, int id, const fs::path& dir) {
                           std::to_string(id));
 }
 
+// flat-<id>.ply and study.json record one rectangle (both written with 17 digits).
+void check_rectangle(const FlatMeshFile& flat, const StudySegmentMap& map, const fs::path& ply,
+                     const fs::path& study_json) {
+  const auto close = [](double a, double b) { return std::abs(a - b) <= 1e-6 * std::max(1.0, b); };
+  if (!close(flat.width_mm, map.width_mm) || !close(flat.height_mm, map.height_mm))
+    throw InvalidInputError(ply.string() + ": rectangle " + std::to_string(flat.width_mm) + " x " +
+                            std::to_string(flat.height_mm) + " mm, but " + study_json.string() +
+                            " records " + std::to_string(map.width_mm) + " x " +
+                            std::to_string(map.height_mm) + " mm");
+}
+
 }  // namespace
 
 render::FlatMesh render_mesh(const FlatMeshFile& f) {
@@ -72,32 +84,31 @@ const StudySegmentView& StudyView::segment(int id) const {
 StudyView open_study(const fs::path& dir) {
   StudyView view;
   view.dir = dir;
-  if (!fs::is_regular_file(dir / "study.json"))
-    throw InvalidInputError(dir.string() + ": not a colonflat study (no study.json)");
-  view.record = read_json_file(dir / "study.json");
-  if (view.record.value("format", "") != "colonflat-study/1")
-    throw InvalidInputError((dir / "study.json").string() + ": not a colonflat-study/1 record");
+  view.document = read_study_document(dir / "study.json");
+  view.record = to_json(view.document);
+  if (!view.document.first_flattened())
+    throw InvalidInputError((dir / "study.json").string() + ": no flattened segment");
   if (!fs::is_regular_file(dir / "cleansed.nii"))
     throw InvalidInputError(dir.string() +
                             ": the study has no CT (cleansed.nii); a study made from a mesh alone "
                             "cannot be ray cast");
   view.ct = std::make_shared<const Volume>(read_nifti(dir / "cleansed.nii"));
   const json centerlines = read_json_file(dir / "centerline.json");
-  for (const auto& s : view.record.value("segments", json::array())) {
-    if (!s.value("flattened", false)) continue;
+  for (const StudySegmentRecord& s : view.document.segments) {
+    if (!s.flattened()) continue;
     StudySegmentView seg;
-    seg.id = s.value("id", 0);
+    seg.id = s.id;
     seg.centerline = centerline_of(centerlines, seg.id, dir);
+    const FlatMeshFile flat = read_flat_mesh(dir / s.flat_file);
+    check_rectangle(flat, *s.map, dir / s.flat_file, dir / "study.json");
     auto scene = std::make_shared<render::RenderScene>();
     scene->ct = view.ct;
-    scene->mesh = render_mesh(read_flat_mesh(dir / s.value("flat", "")));
+    scene->mesh = render_mesh(flat);
     scene->camera_path = camera_path(seg.centerline);
     seg.locator = std::make_shared<const render::WallLocator>(scene);  // validates the scene
     seg.scene = std::move(scene);
     view.segments.push_back(std::move(seg));
   }
-  if (view.segments.empty())
-    throw InvalidInputError((dir / "study.json").string() + ": no flattened segment");
   return view;
 }
 

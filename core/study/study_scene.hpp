@@ -11,6 +11,7 @@
 #include "core/render/render_scene.hpp"
 #include "core/render/wall_locator.hpp"
 #include "core/study/flat_mesh_file.hpp"
+#include "core/study/study_document.hpp"
 
 namespace colonflat {
 
@@ -23,17 +24,22 @@ struct StudySegmentView {
 
 struct StudyView {
   std::filesystem::path dir;
-  nlohmann::json record;                   ///< study.json
+  StudyDocument document;  ///< study.json, read and validated once
+  /// Transitional: study.json as JSON (to_json(document)) for callers not yet reading
+  /// `document`; remove once none indexes it.
+  nlohmann::json record;
   std::shared_ptr<const Volume> ct;        ///< cleansed.nii, shared by the segments' scenes
   std::vector<StudySegmentView> segments;  ///< the flattened ones, rectum → cecum
   [[nodiscard]] const StudySegmentView& segment(int id) const;  ///< InvalidInputError if absent
 };
 
-/// Opens `dir` as written by run_precompute: study.json, centerline.json, cleansed.nii and each
-/// flattened segment's flat-<id>.ply. The camera path is the segment's centerline resampled at
-/// exactly 1 mm. Throws IoError if a file cannot be read, InvalidInputError if the directory is
-/// not a colonflat study, has no CT (a flatten-mesh study cannot be ray cast) or its files
-/// disagree (sizes, the rectangle, a centerline for each flattened segment).
+/// Opens `dir` as written by run_precompute: study.json (read_study_document), centerline.json,
+/// cleansed.nii and each flattened segment's flat-<id>.ply. The camera path is the segment's
+/// centerline resampled at exactly 1 mm. Throws IoError if a file cannot be read,
+/// InvalidInputError if the directory is not a colonflat study (read_study_document's cases),
+/// has no flattened segment or no CT (a flatten-mesh study cannot be ray cast), or its files
+/// disagree (sizes, the rectangle of study.json and flat-<id>.ply, a centerline for each
+/// flattened segment).
 StudyView open_study(const std::filesystem::path& dir);
 
 /// The segment's flat mesh as the renderer takes it (per-vertex "K" and "log_area" overlays).

@@ -458,7 +458,23 @@ TEST(StudyScene, RefusesWhatIsNotAViewableStudy) {
   std::ofstream(tmp.path() / "study.json") << "{not json";
   EXPECT_THROW(open_study(tmp.path()), InvalidInputError);
   std::ofstream(tmp.path() / "study.json") << R"({"format": "colonflat-study/1"})";
-  EXPECT_THROW(open_study(tmp.path()), InvalidInputError);  // no CT
+  EXPECT_THROW(open_study(tmp.path()), InvalidInputError);  // no input, no segments
+  StudyDocument doc = read_study_document(testing::small_study_dir() / "study.json");
+  write_study_document(tmp.path() / "study.json", doc);
+  try {
+    (void)open_study(tmp.path());
+    ADD_FAILURE() << "a study without its CT opened";
+  } catch (const InvalidInputError& e) {
+    EXPECT_NE(std::string(e.what()).find("cleansed.nii"), std::string::npos) << e.what();
+  }
+  for (auto& s : doc.segments) s.map.reset();
+  write_study_document(tmp.path() / "study.json", doc);
+  try {
+    (void)open_study(tmp.path());
+    ADD_FAILURE() << "a study without a flattened segment opened";
+  } catch (const InvalidInputError& e) {
+    EXPECT_NE(std::string(e.what()).find("no flattened segment"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace
