@@ -38,11 +38,12 @@ StudyExportFile write(const render::RgbaImage& image, const SourceStudyAttribute
 
 }  // namespace
 
-std::vector<StudyExportFile> write_study_export(const StudyView& view, render::Renderer& renderer,
+std::vector<StudyExportFile> write_study_export(const StudyView& view, const FlatDraw& draw,
                                                 const std::vector<std::string>& findings,
                                                 const SourceStudyAttributes& source,
                                                 const fs::path& out_dir,
-                                                const StudyExportOptions& options) {
+                                                const StudyExportOptions& options,
+                                                const ProgressFn& progress) {
   if (view.segments.empty())
     throw InvalidInputError(view.dir.string() + ": the study has no flattened segment to export");
   if (options.part_px < 16 || options.part_px > 8192)
@@ -66,6 +67,7 @@ std::vector<StudyExportFile> write_study_export(const StudyView& view, render::R
   flat.series_description = "colonflat conformal flattened colon (" + std::to_string(parts) +
                             (parts == 1 ? " part)" : " parts)");
   for (int k = 0; k < parts; ++k) {
+    if (progress) progress("render", double(k) / (parts + 1));
     render::FlatRequest r;
     r.u0 = -band;
     r.u1 = mesh.width_mm + band;
@@ -80,9 +82,10 @@ std::vector<StudyExportFile> write_study_export(const StudyView& view, render::R
                           std::to_string(std::lround(r.v1)) + " mm from the rectum end";
     flat.derivation_description =
         "conformal flattening of the colon wall, ray cast from the CT (colonflat)";
-    files.push_back(write(renderer.render_flat(r), source, flat,
-                          out_dir / ("flat-" + std::to_string(k + 1) + ".dcm"), "flat"));
+    files.push_back(
+        write(draw(r), source, flat, out_dir / ("flat-" + std::to_string(k + 1) + ".dcm"), "flat"));
   }
+  if (progress) progress("render", double(parts) / (parts + 1));
   SecondaryCaptureInstance report;
   report.series_instance_uid = new_dicom_uid();
   report.series_number = kReportSeriesNumber;

@@ -2,9 +2,11 @@
 // A ready study's results as DICOM Secondary Captures for the PACS: the flattened colon in parts
 // of a sensible size, and a page of the findings. The caller sends the files (STOW-RS).
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
+#include "core/common/progress.hpp"
 #include "core/io/dicom_source.hpp"
 #include "core/render/renderer.hpp"
 #include "core/study/study_scene.hpp"
@@ -24,20 +26,25 @@ struct StudyExportFile {
   std::string kind;  ///< "flat" (a part of the flattened colon) or "report" (the findings page)
 };
 
-/// Ray casts the first flattened segment of `view` with `renderer` (its scene must be that
-/// segment's; the caller serialises the renderer) from the rectum end on, in parts of
+/// Draws one part of the flattened image: a renderer's render_flat, for a renderer whose scene is
+/// the exported segment's (the caller admits and serialises each draw).
+using FlatDraw = std::function<render::RgbaImage(const render::FlatRequest&)>;
+
+/// Ray casts the first flattened segment of `view` with `draw` from the rectum end on, in parts of
 /// options.part_px pixels along the colon, each across the whole image u ∈ [−b, W + b] (the
 /// rectangle and its overlap band, render::flat_band_mm; (W + 2b) · px_per_mm pixels), and writes
 /// each into `out_dir` (created) as a Secondary Capture of one new series ("colonflat conformal
 /// flattened colon (n parts)", each instance's ImageComments "part k of n: a-b mm from the rectum
 /// end"); then `findings` (text lines; the first a title) as a report page in a second new series.
 /// Every instance carries `source`'s patient and study attributes. Returns the files written,
-/// parts first. Throws InvalidInputError for a study without a flattened segment or bad
-/// options, and what the renderer and write_secondary_capture throw.
-std::vector<StudyExportFile> write_study_export(const StudyView& view, render::Renderer& renderer,
+/// parts first. `progress` hears ("render", fraction) before each part and the report. Throws
+/// InvalidInputError for a study without a flattened segment or bad options, and what `draw`,
+/// `progress` and write_secondary_capture throw.
+std::vector<StudyExportFile> write_study_export(const StudyView& view, const FlatDraw& draw,
                                                 const std::vector<std::string>& findings,
                                                 const SourceStudyAttributes& source,
                                                 const std::filesystem::path& out_dir,
-                                                const StudyExportOptions& options = {});
+                                                const StudyExportOptions& options = {},
+                                                const ProgressFn& progress = {});
 
 }  // namespace colonflat

@@ -85,7 +85,6 @@ StudyView open_study(const fs::path& dir) {
   StudyView view;
   view.dir = dir;
   view.document = read_study_document(dir / "study.json");
-  view.record = to_json(view.document);
   if (!view.document.first_flattened())
     throw InvalidInputError((dir / "study.json").string() + ": no flattened segment");
   if (!fs::is_regular_file(dir / "cleansed.nii"))

@@ -24,10 +24,7 @@ struct StudySegmentView {
 
 struct StudyView {
   std::filesystem::path dir;
-  StudyDocument document;  ///< study.json, read and validated once
-  /// Transitional: study.json as JSON (to_json(document)) for callers not yet reading
-  /// `document`; remove once none indexes it.
-  nlohmann::json record;
+  StudyDocument document;                  ///< study.json, read and validated once
   std::shared_ptr<const Volume> ct;        ///< cleansed.nii, shared by the segments' scenes
   std::vector<StudySegmentView> segments;  ///< the flattened ones, rectum → cecum
   [[nodiscard]] const StudySegmentView& segment(int id) const;  ///< InvalidInputError if absent

@@ -7,6 +7,9 @@
 #include "server/dicomweb/dicomweb_client.hpp"
 #include "server/http/iiif.hpp"
 
+// After every Eigen header: httplib.h brings <resolv.h>, whose _res macro breaks Eigen.
+#include <httplib.h>
+
 namespace colonflat::server {
 
 namespace {
@@ -42,39 +45,47 @@ const char* title(int status) {
 
 }  // namespace
 
-void send_problem(httplib::Response& res, int status, const std::string& detail) {
-  res.status = status;
-  const nlohmann::json body = {
+nlohmann::json problem_json(int status, const std::string& detail) {
+  return {
       {"type", "about:blank"}, {"title", title(status)}, {"status", status}, {"detail", detail}};
-  res.set_content(body.dump(), "application/problem+json");
 }
 
-void send_problem_for(httplib::Response& res, std::exception_ptr error) {
+void send_problem(httplib::Response& res, int status, const std::string& detail) {
+  res.status = status;
+  res.set_content(problem_json(status, detail).dump(), "application/problem+json");
+}
+
+Problem problem_for(std::exception_ptr error) {
   try {
     std::rethrow_exception(error);
   } catch (const HttpError& e) {
-    send_problem(res, e.status(), e.what());
-    if (e.retry_after_s() > 0) res.set_header("Retry-After", std::to_string(e.retry_after_s()));
+    return {problem_json(e.status(), e.what()), e.retry_after_s()};
   } catch (const IiifError& e) {
-    send_problem(res, e.status(), e.what());
+    return {problem_json(e.status(), e.what())};
   } catch (const DicomWebError& e) {
     // The PACS failed, not the client: 502, with the PACS's own status (null if unreachable).
-    send_problem(res, 502, e.what());
-    nlohmann::json body = nlohmann::json::parse(res.body);
+    nlohmann::json body = problem_json(502, e.what());
     body["pacs_status"] = e.status() > 0 ? nlohmann::json(e.status()) : nlohmann::json();
-    res.set_content(body.dump(), "application/problem+json");
+    return {body};
   } catch (const InvalidInputError& e) {
-    send_problem(res, 400, e.what());
+    return {problem_json(400, e.what())};
   } catch (const TopologyError& e) {
-    send_problem(res, 422, e.what());
+    return {problem_json(422, e.what())};
   } catch (const SolverError& e) {
-    send_problem(res, 422, e.what());
+    return {problem_json(422, e.what())};
   } catch (const std::bad_alloc&) {
-    send_problem(res, 503, "out of memory; try a smaller request");
+    return {problem_json(503, "out of memory; try a smaller request")};
   } catch (const std::exception& e) {
     std::cerr << "colonflat serve: internal error: " << e.what() << "\n";
-    send_problem(res, 500, "internal error");
+    return {problem_json(500, "internal error")};
   }
+}
+
+void send_problem_for(httplib::Response& res, std::exception_ptr error) {
+  const Problem p = problem_for(error);
+  res.status = p.body["status"].get<int>();
+  res.set_content(p.body.dump(), "application/problem+json");
+  if (p.retry_after_s > 0) res.set_header("Retry-After", std::to_string(p.retry_after_s));
 }
 
 }  // namespace colonflat::server

@@ -1,13 +1,13 @@
 #include "server/http/render_gate.hpp"
 
-#include <algorithm>
 #include <string>
 
 #include "core/common/errors.hpp"
 
 namespace colonflat::server {
 
-RenderGate::RenderGate(int slots, int queue_limit) : slots_(slots), queue_limit_(queue_limit) {
+RenderGate::RenderGate(int slots, int queue_limit, std::chrono::milliseconds background_max_wait)
+    : slots_(slots), queue_limit_(queue_limit), background_max_wait_(background_max_wait) {
   if (slots < 1 || queue_limit < 0)
     throw InvalidInputError("render gate: slots must be ≥ 1 and the queue limit ≥ 0, not " +
                             std::to_string(slots) + " and " + std::to_string(queue_limit));
@@ -17,38 +17,49 @@ RenderGate::Pass::~Pass() {
   if (gate_) gate_->leave();
 }
 
-RenderGate::Pass RenderGate::enter() {
+RenderGate::Pass RenderGate::enter(Priority priority) {
   std::unique_lock lock(mutex_);
-  const uint64_t ahead = next_ticket_ - left_;  // rendering or waiting
-  if (ahead >= uint64_t(slots_) + uint64_t(queue_limit_)) {
+  if (priority == Priority::kReader && readers_.size() >= size_t(queue_limit_) &&
+      rendering_ >= slots_) {
     ++refused_;
     throw Overloaded("the render queue is full (" + std::to_string(queue_limit_) +
                          " requests wait for " + std::to_string(slots_) +
                          " renderers): retry shortly",
                      1);
   }
-  const uint64_t ticket = next_ticket_++;
-  turn_.wait(lock, [&] { return ticket < left_ + uint64_t(slots_); });
+  Waiter self{std::chrono::steady_clock::now()};
+  (priority == Priority::kReader ? readers_ : background_).push_back(&self);
+  admit();
+  turn_.wait(lock, [&] { return self.admitted; });
   return Pass(this);
 }
 
 void RenderGate::leave() {
   {
     std::lock_guard lock(mutex_);
-    ++left_;
+    --rendering_;
+    admit();
   }
   turn_.notify_all();
 }
 
+void RenderGate::admit() {
+  while (rendering_ < slots_ && !(readers_.empty() && background_.empty())) {
+    const bool background_due =
+        !background_.empty() &&
+        (readers_.empty() ||
+         std::chrono::steady_clock::now() - background_.front()->since >= background_max_wait_);
+    std::deque<Waiter*>& queue = background_due ? background_ : readers_;
+    queue.front()->admitted = true;
+    queue.pop_front();
+    ++rendering_;
+    ++admitted_;
+  }
+}
+
 RenderGate::Stats RenderGate::stats() const {
   std::lock_guard lock(mutex_);
-  const uint64_t inside = next_ticket_ - left_;
-  Stats s;
-  s.rendering = int(std::min<uint64_t>(inside, uint64_t(slots_)));
-  s.waiting = int(inside - uint64_t(s.rendering));
-  s.admitted = std::min(next_ticket_, left_ + uint64_t(slots_));
-  s.refused = refused_;
-  return s;
+  return {rendering_, int(readers_.size() + background_.size()), admitted_, refused_};
 }
 
 }  // namespace colonflat::server

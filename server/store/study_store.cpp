@@ -3,14 +3,13 @@
 #include <sqlite3.h>
 
 #include <chrono>
+#include <mutex>
 #include <random>
 
 #include "core/common/errors.hpp"
 
 namespace colonflat::server {
 namespace fs = std::filesystem;
-
-namespace {
 
 int64_t now_ms() {
   return std::chrono::duration_cast<std::chrono::milliseconds>(
@@ -27,6 +26,8 @@ std::string random_id() {
   for (char& c : id) c = "0123456789abcdef"[hex(device)];
   return id;
 }
+
+namespace {
 
 StudyStatus status_from(const std::string& s) {
   if (s == "running") return StudyStatus::kRunning;

@@ -40,6 +40,11 @@ struct AnnotationRecord {
   int64_t created_ms = 0, updated_ms = 0;
 };
 
+/// Milliseconds since the epoch (the records' clock).
+int64_t now_ms();
+/// 16 random hex digits: the ids of studies, annotations and exports (see StudyStore::valid_id).
+std::string random_id();
+
 class StudyStore {
  public:
   /// Opens (creating if needed) DATA_DIR/colonflat.sqlite and DATA_DIR/studies/. Throws IoError.

@@ -38,8 +38,9 @@ TEST(StudyExport, PartsSpanTheRectangleAndItsOverlapBand) {
   SourceStudyAttributes source;
   source.study_instance_uid = new_dicom_uid();
   const testing::TempDir dir;
-  const auto files =
-      write_study_export(view, renderer, {"colonflat findings: 0"}, source, dir.path(), options);
+  const auto files = write_study_export(
+      view, [&](const render::FlatRequest& r) { return renderer.render_flat(r); },
+      {"colonflat findings: 0"}, source, dir.path(), options);
   ASSERT_GE(files.size(), 2u);
   const double band = render::flat_band_mm(mesh.width_mm);
   const int expected = int(std::lround((mesh.width_mm + 2 * band) * options.px_per_mm));

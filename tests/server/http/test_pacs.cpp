@@ -166,14 +166,54 @@ TEST_F(Pacs, IngestFlattenAndExportSecondaryCapturesIntoTheSameStudy) {
   ASSERT_TRUE(a);
   EXPECT_EQ(a->status, 201) << a->body;
 
-  auto r = c.Post("/api/v1/studies/" + id + "/export", "", "application/json");
+  // An export is a job: 202 at once, its events show the stages, its record the result.
+  auto r = c.Post("/api/v1/studies/" + id + "/exports", "", "application/json");
   ASSERT_TRUE(r);
-  ASSERT_EQ(r->status, 200) << r->body;
-  const json exported = json::parse(r->body);
+  ASSERT_EQ(r->status, 202) << r->body;
+  const std::string url = r->get_header_value("Location");
+  EXPECT_EQ(url, json::parse(r->body)["url"]);
+  std::string events;
+  ASSERT_TRUE(c.Get(url + "/events", [&](const char* data, size_t n) {
+    events.append(data, n);
+    return true;
+  }));
+  EXPECT_NE(events.find("\"stage\":\"render\""), std::string::npos) << events;
+  EXPECT_NE(events.find("\"stage\":\"send\""), std::string::npos) << events;
+  EXPECT_NE(events.find("event: done"), std::string::npos) << events;
+  const json record = json::parse(c.Get(url)->body);
+  ASSERT_EQ(record["status"], "done") << record.dump();
+  EXPECT_EQ(record["progress"], 1.0);
+  const json exported = record["result"];
   EXPECT_EQ(exported["study_uid"], *study_);
-  ASSERT_EQ(exported["series"].size(), 2u) << r->body;
-  ASSERT_GE(exported["stored"].size(), 2u) << r->body;
-  EXPECT_TRUE(exported["failed"].empty()) << r->body;
+  ASSERT_EQ(exported["series"].size(), 2u) << record.dump();
+  ASSERT_GE(exported["stored"].size(), 2u) << record.dump();
+  EXPECT_TRUE(exported["failed"].empty()) << record.dump();
+  const json listed = json::parse(c.Get("/api/v1/studies/" + id + "/exports")->body);
+  ASSERT_EQ(listed["exports"].size(), 1u);
+  EXPECT_EQ(listed["exports"][0]["id"], record["id"]);
+
+  // A PACS that does not answer fails the export job, which says so as a 502 problem; an
+  // unknown one is refused before any job.
+  auto closed =
+      c.Post("/api/v1/studies/" + id + "/exports", R"({"server": "closed"})", "application/json");
+  ASSERT_TRUE(closed);
+  ASSERT_EQ(closed->status, 202) << closed->body;
+  const std::string closed_url = closed->get_header_value("Location");
+  json failed;
+  for (int i = 0; i < 600; ++i) {
+    failed = json::parse(c.Get(closed_url)->body);
+    if (failed["status"] == "done" || failed["status"] == "failed") break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  ASSERT_EQ(failed["status"], "failed") << failed.dump();
+  EXPECT_EQ(failed["error"]["status"], 502) << failed.dump();
+  EXPECT_TRUE(failed["error"]["pacs_status"].is_null()) << failed.dump();
+  auto unknown =
+      c.Post("/api/v1/studies/" + id + "/exports", R"({"server": "nowhere"})", "application/json");
+  ASSERT_TRUE(unknown);
+  EXPECT_EQ(unknown->status, 404) << unknown->body;
+  EXPECT_EQ(unknown->get_header_value("Content-Type"), "application/problem+json");
+  EXPECT_EQ(c.Get("/api/v1/studies/" + id + "/exports/0123456789abcdef")->status, 404);
 
   // In Orthanc: the new series sit under the source study, with the SC SOP class.
   const json lookup = orthanc_->get_json("/studies?expand");

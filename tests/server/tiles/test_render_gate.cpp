@@ -9,6 +9,7 @@
 #include <atomic>
 #include <mutex>
 #include <optional>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -88,6 +89,64 @@ TEST(RenderGate, AFullQueueIsRefusedAtOnceWithRetryAfter) {
   held.reset();
   for (auto& t : waiters) t.join();
   (void)gate.enter();  // room again
+}
+
+// Records the order in which requests of each priority pass the gate.
+struct Arrivals {
+  std::mutex m;
+  std::vector<std::string> order;
+  std::vector<std::thread> threads;
+  void enter(RenderGate& gate, RenderGate::Priority priority, const std::string& name) {
+    threads.emplace_back([&, priority, name] {
+      const RenderGate::Pass pass = gate.enter(priority);
+      std::lock_guard lock(m);
+      order.push_back(name);
+    });
+  }
+  void join() {
+    for (auto& t : threads) t.join();
+  }
+};
+
+TEST(RenderGate, ABackgroundDrawWaitsWhileReadersWait) {
+  RenderGate gate(1, 100, std::chrono::hours(1));
+  std::optional<RenderGate::Pass> held(gate.enter());
+  Arrivals a;
+  a.enter(gate, RenderGate::Priority::kBackground, "export");
+  await_waiting(gate, 1);
+  a.enter(gate, RenderGate::Priority::kReader, "tile 1");
+  await_waiting(gate, 2);
+  a.enter(gate, RenderGate::Priority::kReader, "tile 2");
+  await_waiting(gate, 3);
+  held.reset();
+  a.join();
+  EXPECT_EQ(a.order, (std::vector<std::string>{"tile 1", "tile 2", "export"}));
+}
+
+TEST(RenderGate, ABackgroundDrawThatWaitedLongEnoughGoesFirst) {
+  RenderGate gate(1, 100, std::chrono::milliseconds(0));  // every background draw is due
+  std::optional<RenderGate::Pass> held(gate.enter());
+  Arrivals a;
+  a.enter(gate, RenderGate::Priority::kReader, "tile 1");
+  await_waiting(gate, 1);
+  a.enter(gate, RenderGate::Priority::kBackground, "export");
+  await_waiting(gate, 2);
+  held.reset();
+  a.join();
+  EXPECT_EQ(a.order, (std::vector<std::string>{"export", "tile 1"}));
+}
+
+TEST(RenderGate, BackgroundDrawsAreNeverRefused) {
+  RenderGate gate(1, 0);
+  std::optional<RenderGate::Pass> held(gate.enter());
+  EXPECT_THROW((void)gate.enter(), Overloaded);
+  Arrivals a;
+  a.enter(gate, RenderGate::Priority::kBackground, "export");
+  await_waiting(gate, 1);
+  held.reset();
+  a.join();
+  EXPECT_EQ(a.order, (std::vector<std::string>{"export"}));
+  EXPECT_EQ(gate.stats().refused, 1u);
 }
 
 TEST(RenderGate, RejectsImpossibleSizes) {

@@ -1,0 +1,91 @@
+#include "core/common/errors.hpp"
+#include "server/http/routes/request_io.hpp"
+#include "server/http/routes/routes.hpp"
+
+namespace colonflat::server {
+using nlohmann::json;
+
+namespace {
+
+// A finding at (u, v): its wall point is looked up (the body's own point is never trusted), and
+// a size is measured between two wall points in 3D (straight, mm) — never in the flat image,
+// whose scale varies.
+json annotation_body(const OpenStudy& s, const json& in) {
+  if (!in.is_object()) throw InvalidInputError("an annotation is a JSON object");
+  const auto wall = [&](const json& at, const char* what) {
+    if (!at.is_object() || !at.contains("u") || !at.contains("v") || !at["u"].is_number() ||
+        !at["v"].is_number())
+      throw InvalidInputError(std::string(what) + " needs numbers u and v (mm)");
+    const auto p =
+        s.view->segments.front().locator->at_uv(at["u"].get<double>(), at["v"].get<double>());
+    if (!p) throw InvalidInputError(std::string(what) + ": no wall is shown there");
+    return *p;
+  };
+  const render::WallPoint p = wall(in, "the annotation");
+  json out = {{"u", p.uv.x()},
+              {"v", p.uv.y()},
+              {"point_lps", {p.position_lps.x(), p.position_lps.y(), p.position_lps.z()}},
+              {"arclength_mm", p.camera_s_mm},
+              {"label", in.value("label", "")},
+              {"author", in.value("author", "")}};
+  if (!out["label"].is_string() || !out["author"].is_string())
+    throw InvalidInputError("label and author are strings");
+  if (in.contains("size")) {
+    const json& size = in["size"];
+    if (!size.is_object() || !size.contains("from") || !size.contains("to"))
+      throw InvalidInputError("size needs two wall points: {\"from\": {u, v}, \"to\": {u, v}}");
+    const render::WallPoint a = wall(size["from"], "size.from"), b = wall(size["to"], "size.to");
+    out["size"] = {{"from", {{"u", a.uv.x()}, {"v", a.uv.y()}}},
+                   {"to", {{"u", b.uv.x()}, {"v", b.uv.y()}}},
+                   {"mm", (a.position_lps - b.position_lps).norm()},
+                   {"kind", "straight_3d"}};
+  }
+  return out;
+}
+
+json annotation_json(const AnnotationRecord& a) {
+  json j = json::parse(a.body);
+  j["id"] = a.id;
+  j["created_ms"] = a.created_ms;
+  j["updated_ms"] = a.updated_ms;
+  return j;
+}
+
+}  // namespace
+
+void mount_annotation_routes(httplib::Server& http, ServiceContext& c) {
+  const std::string list = std::string(kStudyRoute) + "/annotations",
+                    one = list + "/([0-9a-f]{16})";
+  http.Get(list, [&c](const httplib::Request& req, httplib::Response& res) {
+    c.studies.get(req.matches[1]);  // NotFound / Conflict as for every view of the study
+    json out = json::array();
+    for (const auto& a : c.store.annotations(req.matches[1])) out.push_back(annotation_json(a));
+    send_json(res, {{"annotations", out}});
+  });
+  http.Post(list, [&c](const httplib::Request& req, httplib::Response& res) {
+    const auto s = c.studies.get(req.matches[1]);
+    const AnnotationRecord a =
+        c.store.add_annotation(req.matches[1], annotation_body(*s, request_json(req)).dump());
+    res.set_header("Location", req.path + "/" + a.id);
+    send_json(res, annotation_json(a), 201);
+  });
+  http.Get(one, [&c](const httplib::Request& req, httplib::Response& res) {
+    const auto a = c.store.annotation(req.matches[1], req.matches[2]);
+    if (!a) throw NotFound("no annotation '" + std::string(req.matches[2]) + "'");
+    send_json(res, annotation_json(*a));
+  });
+  http.Put(one, [&c](const httplib::Request& req, httplib::Response& res) {
+    const auto s = c.studies.get(req.matches[1]);
+    if (!c.store.update_annotation(req.matches[1], req.matches[2],
+                                   annotation_body(*s, request_json(req)).dump()))
+      throw NotFound("no annotation '" + std::string(req.matches[2]) + "'");
+    send_json(res, annotation_json(*c.store.annotation(req.matches[1], req.matches[2])));
+  });
+  http.Delete(one, [&c](const httplib::Request& req, httplib::Response& res) {
+    if (!c.store.remove_annotation(req.matches[1], req.matches[2]))
+      throw NotFound("no annotation '" + std::string(req.matches[2]) + "'");
+    res.status = 204;
+  });
+}
+
+}  // namespace colonflat::server
