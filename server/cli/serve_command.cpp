@@ -75,9 +75,11 @@ Command add_serve_command(CLI::App& app) {
   cmd->add_option("--data", config->data_dir,
                   "Data directory: the study store and every study's files (required)");
   cmd->add_option("--host", config->host, "Address to bind (default 127.0.0.1: loopback only)");
-  cmd->add_option("--port", config->port, "Port (default 8080; 0: any free port, printed)");
+  cmd->add_option("--port", config->port, "Port (default 8080; 0: any free port, printed)")
+      ->check(CLI::Range(0, 65535));
   cmd->add_option("--import-root", *import_root, "Directory JSON {\"path\"} imports may read from");
-  cmd->add_option("--workers", config->job_workers, "Concurrent precompute jobs (default 1)");
+  cmd->add_option("--workers", config->job_workers, "Concurrent precompute jobs (default 1)")
+      ->check(CLI::Range(1, 64));
   cmd->add_option("--backend", config->render_backend, "Renderer: auto (default), gpu or cpu")
       ->check(CLI::IsMember({"auto", "gpu", "cpu"}));
   cmd->add_option("--software-cpu-tiles-from", config->software_cpu_tiles_from_mm,
@@ -99,17 +101,21 @@ Command add_serve_command(CLI::App& app) {
       "--write-token", config->write_tokens,
       "Bearer token allowed to view and change (repeatable; also $COLONFLAT_WRITE_TOKENS)");
   cmd->add_option("--max-upload-mb", *upload_mb,
-                  "Largest accepted request body, MiB (default 2048)");
+                  "Largest accepted request body, MiB (default 2048)")
+      ->check(CLI::Range(int64_t(1), int64_t(1) << 20));
   cmd->add_option("--tls-cert", config->tls_cert, "PEM certificate: serve HTTPS (with --tls-key)");
   cmd->add_option("--tls-key", config->tls_key, "PEM private key of --tls-cert");
   cmd->add_flag("!--no-access-log", config->access_log, "No per-request log lines on stderr");
   cmd->add_option("--web", config->web_dir,
                   "The viewer's files, served at / (default: $COLONFLAT_WEB_DIR or build/web)");
   cmd->add_option("--http-threads", config->http_threads,
-                  "HTTP workers, one per keep-alive connection (default 64)");
-  cmd->add_option("--tile-cache-mb", *cache_mb, "Rendered tiles kept in memory, MiB (default 256)");
+                  "HTTP workers, one per keep-alive connection (default 64, at least 8)")
+      ->check(CLI::Range(8, 4096));
+  cmd->add_option("--tile-cache-mb", *cache_mb, "Rendered tiles kept in memory, MiB (default 256)")
+      ->check(CLI::Range(int64_t(1), int64_t(1) << 20));
   cmd->add_option("--max-open-studies", config->max_open_studies,
-                  "Studies kept open for viewing; the least recently used closes (default 4)");
+                  "Studies kept open for viewing; the least recently used closes (default 4)")
+      ->check(CLI::Range(1, 1024));
   cmd->add_option("--dicomweb", config->dicomweb,
                   "PACS DICOMweb root NAME=URL, e.g. pacs=http://127.0.0.1:8042/dicom-web "
                   "(repeatable; requests name the PACS)");
@@ -131,7 +137,7 @@ Command add_serve_command(CLI::App& app) {
       throw InvalidInputError("colonflat serve needs --data DIR (or \"data\" in --config)");
     config->import_root = *import_root;
     config->max_upload_bytes = *upload_mb << 20;
-    config->tile_cache_bytes = size_t(std::max<int64_t>(*cache_mb, 1)) << 20;
+    config->tile_cache_bytes = size_t(*cache_mb) << 20;
     for (auto [variable, tokens] : {std::pair{"COLONFLAT_READ_TOKENS", &config->read_tokens},
                                     std::pair{"COLONFLAT_WRITE_TOKENS", &config->write_tokens}})
       if (const char* value = std::getenv(variable))

@@ -53,6 +53,32 @@ TEST(Cli, PhantomRejectsBadOptions) {
   EXPECT_NE(run_colonflat("phantom --size small").exit_code, 0);  // --out is required
 }
 
+// Every option of serve is checked before anything starts: a wrong value stops it, naming the
+// option and what it accepts (a wrongly cased backend once silently meant "auto").
+TEST(Cli, ServeRefusesBadOptionsSayingWhatEachAccepts) {
+  TempDir dir;
+  const std::string serve = "serve --data '" + (dir / "data").string() + "' ";
+  const auto refused = [&](const std::string& options, const std::string& needle) {
+    const auto r = run_colonflat(serve + options);
+    EXPECT_NE(r.exit_code, 0) << options << ": " << r.output;
+    EXPECT_NE(r.output.find(needle), std::string::npos) << options << ": " << r.output;
+    EXPECT_EQ(r.output.find("listening"), std::string::npos) << options << ": " << r.output;
+  };
+  refused("--backend GPU", "{auto,gpu,cpu}");
+  refused("--port 70000", "not in range 0 to 65535");
+  refused("--workers 0", "not in range 1 to 64");
+  refused("--render-slots 0", "not in range 1 to 256");
+  refused("--tile-cache-mb 0", "--tile-cache-mb");
+  refused("--max-open-studies 0", "not in range 1 to 1024");
+  refused("--http-threads 2", "not in range 8 to 4096");
+  refused("--software-cpu-tiles-from -1", "--software-cpu-tiles-from");
+  const fs::path config = dir / "serve.json";
+  std::ofstream(config) << R"({"render-queue": -5})";
+  refused("--config '" + config.string() + "'", "\"render-queue\"");
+  std::ofstream(config) << R"({"colour": "blue"})";
+  refused("--config '" + config.string() + "'", "is not an option of colonflat serve");
+}
+
 TEST(Cli, InfoSummarisesNiftiAndDicomAlike) {
   const fs::path dir = testing::small_phantom_dir();
   const auto nifti = run_colonflat("info --json '" + (dir / "ct.nii.gz").string() + "'");
@@ -103,8 +129,7 @@ TEST(Cli, FlattenWritesTheStudyWithItsMapAndSaysHowGoodItIs) {
 
 TEST(Cli, FlattenMeshFlattensARealColonSurface) {
   TempDir dir;
-  const fs::path mesh =
-      fs::path(COLONFLAT_GCA_DATA) / "edin00020-hepatic-flexure-small-tube.vtk";
+  const fs::path mesh = fs::path(COLONFLAT_GCA_DATA) / "edin00020-hepatic-flexure-small-tube.vtk";
   const auto r = run_colonflat("flatten-mesh '" + mesh.string() + "' --out '" +
                                (dir / "study").string() + "' --cut 0,1,0");
   ASSERT_EQ(r.exit_code, 0) << r.output;
