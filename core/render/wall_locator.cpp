@@ -128,16 +128,6 @@ class PointGrid {
   std::vector<uint32_t> start_, faces_;
 };
 
-// Barycentric weights of p in the uv triangle abc (any orientation).
-Vector3d uv_barycentric(const Vector2d& p, const Vector2d& a, const Vector2d& b,
-                        const Vector2d& c) {
-  const double det = (b - a).x() * (c - a).y() - (b - a).y() * (c - a).x();
-  if (det == 0) return {-1, -1, -1};
-  const double l1 = ((p - a).x() * (c - a).y() - (p - a).y() * (c - a).x()) / det;
-  const double l2 = ((b - a).x() * (p - a).y() - (b - a).y() * (p - a).x()) / det;
-  return {1 - l1 - l2, l1, l2};
-}
-
 }  // namespace
 
 Vector3d camera_at(const RenderScene& scene, double s_mm) {
@@ -198,23 +188,11 @@ std::optional<WallPoint> WallLocator::at_uv(double u, double v) const {
                             std::to_string(-band) + ", " + std::to_string(m.width_mm + band) +
                             "] x [0, " + std::to_string(m.height_mm) + "]");
   u = flat_wrap_u(u, m.width_mm);  // the band repeats the wall across the cut
-  const Vector2d p(u, v);
-  // The face containing p; on a shared edge either will do. Slightly outside all (rounding at
-  // the rectangle's edge): the face whose weights are least negative.
-  int best = -1;
-  double best_min = -1e-9;
-  Vector3d best_w;
-  for (uint32_t f : impl_->uv_grid.faces_near(u, v)) {
-    const Vector3d w = uv_barycentric(p, vertex_uv(m, m.faces(f, 0)), vertex_uv(m, m.faces(f, 1)),
-                                      vertex_uv(m, m.faces(f, 2)));
-    if (w.minCoeff() > best_min) {
-      best_min = w.minCoeff();
-      best = int(f);
-      best_w = w;
-    }
-  }
-  if (best < 0) return std::nullopt;
-  return impl_->point_in(best, best_w.cwiseMax(0.0) / best_w.cwiseMax(0.0).sum());
+  // The face the flattened image shows at (u, v): the same point location as the renderers'.
+  uint32_t face = 0;
+  Vector3d weights;
+  if (!impl_->uv_grid.locate(m, u, v, face, weights)) return std::nullopt;
+  return impl_->point_in(int(face), weights.cwiseMax(0.0) / weights.cwiseMax(0.0).sum());
 }
 
 WallPoint WallLocator::nearest(const Vector3d& lps) const {
