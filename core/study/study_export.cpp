@@ -36,6 +36,46 @@ StudyExportFile write(const render::RgbaImage& image, const SourceStudyAttribute
   return {file, instance.series_instance_uid, sop, kind};
 }
 
+// One Secondary Capture of the flattened colon: a stretch [v0, v1] of one segment's image.
+struct ExportPart {
+  const StudySegmentView* segment = nullptr;
+  render::FlatRequest request;
+};
+
+// Every flattened segment in order, each cut into parts of part_px pixels along it; each part
+// spans the whole image across, u ∈ [−b, W + b] (the rectangle and its overlap band, so a
+// finding on the cut is whole in the export too).
+std::vector<ExportPart> plan_parts(const StudyView& view, const StudyExportOptions& options) {
+  std::vector<ExportPart> parts;
+  for (const StudySegmentView& segment : view.segments) {
+    const render::FlatMesh& mesh = segment.scene->mesh;
+    const double scale = scale_of(mesh, options);
+    const double band = render::flat_band_mm(mesh.width_mm);
+    const int width = std::max(1, int(std::lround((mesh.width_mm + 2 * band) * scale)));
+    const int64_t total = std::max<int64_t>(1, std::llround(mesh.height_mm * scale));
+    for (int64_t at = 0; at < total; at += options.part_px) {
+      ExportPart part{&segment, {}};
+      render::FlatRequest& r = part.request;
+      r.u0 = -band;
+      r.u1 = mesh.width_mm + band;
+      r.v0 = double(at) / scale;
+      r.v1 = std::min(mesh.height_mm, double(at + options.part_px) / scale);
+      r.width = width;
+      r.height = int(std::min<int64_t>(options.part_px, total - at));
+      r.mode = options.mode;
+      parts.push_back(part);
+    }
+  }
+  return parts;
+}
+
+// Where a segment starts along the whole colon (its layout span), mm from the anal end.
+double colon_start_mm(const StudyView& view, int id) {
+  for (const ColonSpan& span : view.layout.segments)
+    if (span.id == id) return span.start_mm;
+  return 0;
+}
+
 }  // namespace
 
 std::vector<StudyExportFile> write_study_export(const StudyView& view, const FlatDraw& draw,
@@ -48,14 +88,8 @@ std::vector<StudyExportFile> write_study_export(const StudyView& view, const Fla
     throw InvalidInputError(view.dir.string() + ": the study has no flattened segment to export");
   if (options.part_px < 16 || options.part_px > 8192)
     throw InvalidInputError("write_study_export: part_px must be within [16, 8192]");
-  const render::FlatMesh& mesh = view.segments.front().scene->mesh;
-  const double scale = scale_of(mesh, options);
-  // The parts show what the flattened image shows: the rectangle and the overlap band on either
-  // side of the cut, so a finding on the cut is whole in the export too.
-  const double band = render::flat_band_mm(mesh.width_mm);
-  const int width = std::max(1, int(std::lround((mesh.width_mm + 2 * band) * scale)));
-  const int64_t total = std::max<int64_t>(1, std::llround(mesh.height_mm * scale));
-  const int parts = int((total + options.part_px - 1) / options.part_px);
+  const std::vector<ExportPart> parts = plan_parts(view, options);
+  const int n = int(parts.size());
   std::error_code ec;
   fs::create_directories(out_dir, ec);
   if (ec) throw IoError("cannot create " + out_dir.string() + ": " + ec.message());
@@ -64,28 +98,29 @@ std::vector<StudyExportFile> write_study_export(const StudyView& view, const Fla
   flat.series_instance_uid = new_dicom_uid();
   flat.series_number = kFlatSeriesNumber;
   // A series-level attribute must be the same in every instance: the part goes in ImageComments.
-  flat.series_description = "colonflat conformal flattened colon (" + std::to_string(parts) +
-                            (parts == 1 ? " part)" : " parts)");
-  for (int k = 0; k < parts; ++k) {
-    if (progress) progress("render", double(k) / (parts + 1));
-    render::FlatRequest r;
-    r.u0 = -band;
-    r.u1 = mesh.width_mm + band;
-    r.v0 = double(k) * options.part_px / scale;
-    r.v1 = std::min(mesh.height_mm, double(k + 1) * options.part_px / scale);
-    r.width = width;
-    r.height = int(std::min<int64_t>(options.part_px, total - int64_t(k) * options.part_px));
-    r.mode = options.mode;
-    const std::string part = "part " + std::to_string(k + 1) + " of " + std::to_string(parts);
+  flat.series_description = "colonflat conformal flattened colon (" + std::to_string(n) +
+                            (n == 1 ? " part" : " parts") + ", " +
+                            std::to_string(view.segments.size()) +
+                            (view.segments.size() == 1 ? " segment)" : " segments)");
+  flat.derivation_description =
+      "conformal flattening of the colon wall, ray cast from the CT (colonflat)";
+  for (int k = 0; k < n; ++k) {
+    if (progress) progress("render", double(k) / (n + 1));
+    const ExportPart& part = parts[size_t(k)];
+    const render::FlatRequest& r = part.request;
+    const int id = part.segment->id;
+    const double start = colon_start_mm(view, id);
     flat.instance_number = k + 1;
-    flat.image_comments = part + ": " + std::to_string(std::lround(r.v0)) + "-" +
-                          std::to_string(std::lround(r.v1)) + " mm from the rectum end";
-    flat.derivation_description =
-        "conformal flattening of the colon wall, ray cast from the CT (colonflat)";
-    files.push_back(
-        write(draw(r), source, flat, out_dir / ("flat-" + std::to_string(k + 1) + ".dcm"), "flat"));
+    flat.image_comments =
+        "part " + std::to_string(k + 1) + " of " + std::to_string(n) + ": segment " +
+        std::to_string(id) + ", " + std::to_string(std::lround(r.v0)) + "-" +
+        std::to_string(std::lround(r.v1)) + " mm of it (" +
+        std::to_string(std::lround(start + r.v0)) + "-" +
+        std::to_string(std::lround(start + r.v1)) + " mm from the rectum end of the colon)";
+    files.push_back(write(draw(id, r), source, flat,
+                          out_dir / ("flat-" + std::to_string(k + 1) + ".dcm"), "flat"));
   }
-  if (progress) progress("render", double(parts) / (parts + 1));
+  if (progress) progress("render", double(n) / (n + 1));
   SecondaryCaptureInstance report;
   report.series_instance_uid = new_dicom_uid();
   report.series_number = kReportSeriesNumber;

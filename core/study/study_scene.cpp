@@ -49,7 +49,31 @@ void check_rectangle(const FlatMeshFile& flat, const StudySegmentMap& map, const
                             std::to_string(map.height_mm) + " mm");
 }
 
+// Every segment's centerline from centerline.json, in study.json's order.
+std::vector<Centerline> segment_centerlines(const fs::path& dir, const StudyDocument& document) {
+  const json centerlines = read_json_file(dir / "centerline.json");
+  std::vector<Centerline> all;
+  for (const StudySegmentRecord& s : document.segments)
+    all.push_back(centerline_of(centerlines, s.id, dir));
+  return all;
+}
+
+ColonLayout layout_of(const StudyDocument& document, const std::vector<Centerline>& centerlines) {
+  std::vector<int> ids;
+  std::vector<bool> flattened;
+  for (const StudySegmentRecord& s : document.segments) {
+    ids.push_back(s.id);
+    flattened.push_back(s.flattened());
+  }
+  return colon_layout(centerlines, ids, flattened);
+}
+
 }  // namespace
+
+ColonLayout read_colon_layout(const fs::path& dir) {
+  const StudyDocument document = read_study_document(dir / "study.json");
+  return layout_of(document, segment_centerlines(dir, document));
+}
 
 render::FlatMesh render_mesh(const FlatMeshFile& f) {
   render::FlatMesh m;
@@ -92,12 +116,14 @@ StudyView open_study(const fs::path& dir) {
                             ": the study has no CT (cleansed.nii); a study made from a mesh alone "
                             "cannot be ray cast");
   view.ct = std::make_shared<const Volume>(read_nifti(dir / "cleansed.nii"));
-  const json centerlines = read_json_file(dir / "centerline.json");
-  for (const StudySegmentRecord& s : view.document.segments) {
+  const std::vector<Centerline> all = segment_centerlines(dir, view.document);
+  view.layout = layout_of(view.document, all);
+  for (size_t k = 0; k < view.document.segments.size(); ++k) {
+    const StudySegmentRecord& s = view.document.segments[k];
     if (!s.flattened()) continue;
     StudySegmentView seg;
     seg.id = s.id;
-    seg.centerline = centerline_of(centerlines, seg.id, dir);
+    seg.centerline = all[k];
     const FlatMeshFile flat = read_flat_mesh(dir / s.flat_file);
     check_rectangle(flat, *s.map, dir / s.flat_file, dir / "study.json");
     auto scene = std::make_shared<render::RenderScene>();

@@ -10,6 +10,7 @@
 #include "core/centerline/centerline.hpp"
 #include "core/render/render_scene.hpp"
 #include "core/render/wall_locator.hpp"
+#include "core/study/colon_layout.hpp"
 #include "core/study/flat_mesh_file.hpp"
 #include "core/study/study_document.hpp"
 
@@ -27,6 +28,7 @@ struct StudyView {
   StudyDocument document;                  ///< study.json, read and validated once
   std::shared_ptr<const Volume> ct;        ///< cleansed.nii, shared by the segments' scenes
   std::vector<StudySegmentView> segments;  ///< the flattened ones, rectum → cecum
+  ColonLayout layout;  ///< every segment (flattened or not) and the gaps between them
   [[nodiscard]] const StudySegmentView& segment(int id) const;  ///< InvalidInputError if absent
 };
 
@@ -36,8 +38,12 @@ struct StudyView {
 /// InvalidInputError if the directory is not a colonflat study (read_study_document's cases),
 /// has no flattened segment or no CT (a flatten-mesh study cannot be ray cast), or its files
 /// disagree (sizes, the rectangle of study.json and flat-<id>.ply, a centerline for each
-/// flattened segment).
+/// flattened segment). The layout places every segment of centerline.json along the colon.
 StudyView open_study(const std::filesystem::path& dir);
+
+/// The layout of the study in `dir` (study.json's segments with centerline.json's centerlines)
+/// without reading its CT or meshes. Throws as open_study does for those two files.
+ColonLayout read_colon_layout(const std::filesystem::path& dir);
 
 /// The segment's flat mesh as the renderer takes it (per-vertex "K" and "log_area" overlays).
 render::FlatMesh render_mesh(const FlatMeshFile& file);

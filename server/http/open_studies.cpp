@@ -1,6 +1,9 @@
 #include "server/http/open_studies.hpp"
 
 #include <algorithm>
+#include <cmath>
+
+#include "core/common/errors.hpp"
 
 #include "core/study/study_document.hpp"
 #include "server/http/problem.hpp"
@@ -9,6 +12,80 @@
 
 namespace colonflat::server {
 using nlohmann::json;
+
+namespace {
+
+// The whole colon as the API shows it: each segment's place along it (and its IIIF image when
+// flattened), and each gap with its length — what no image shows, said so.
+json layout_json(const std::string& id, const ColonLayout& layout) {
+  json segments = json::array(), gaps = json::array();
+  for (const ColonSpan& s : layout.segments) {
+    json j = {{"id", s.id},
+              {"flattened", s.flattened},
+              {"start_mm", s.start_mm},
+              {"end_mm", s.end_mm},
+              {"length_mm", s.end_mm - s.start_mm}};
+    j["iiif"] = s.flattened ? json("/iiif/3/" + id + "-" + std::to_string(s.id) + "/info.json")
+                            : json(nullptr);
+    segments.push_back(j);
+  }
+  for (const ColonGap& g : layout.gaps)
+    gaps.push_back({{"after_segment", g.after_id},
+                    {"before_segment", g.before_id},
+                    {"start_mm", g.start_mm},
+                    {"end_mm", g.end_mm},
+                    {"length_mm", g.length_mm()},
+                    {"note", "collapsed: " + std::to_string(std::lround(g.length_mm())) +
+                                 " mm not visible — review in 2D"}});
+  return {{"segments", segments},
+          {"gaps", gaps},
+          {"length_mm", layout.length_mm},
+          {"flattened_mm", layout.flattened_mm}};
+}
+
+// Concatenates the segments' flat meshes' wall positions and faces into colon_positions/faces.
+void join_segment_meshes(OpenStudy& s) {
+  Eigen::Index vertices = 0, faces = 0;
+  for (const OpenSegment& segment : s.segments) {
+    vertices += segment.view->scene->mesh.positions.rows();
+    faces += segment.view->scene->mesh.faces.rows();
+  }
+  s.colon_positions.resize(vertices, 3);
+  s.colon_faces.resize(faces, 3);
+  Eigen::Index v = 0, f = 0;
+  for (const OpenSegment& segment : s.segments) {
+    const render::FlatMesh& m = segment.view->scene->mesh;
+    s.colon_positions.middleRows(v, m.positions.rows()) = m.positions;
+    s.colon_faces.middleRows(f, m.faces.rows()) = m.faces.array() + int(v);
+    v += m.positions.rows();
+    f += m.faces.rows();
+  }
+}
+
+}  // namespace
+
+const OpenSegment& OpenStudy::segment(int id) const {
+  for (const OpenSegment& s : segments)
+    if (s.view->id == id) return s;
+  std::string ids;
+  for (const OpenSegment& s : segments)
+    ids += (ids.empty() ? "" : ", ") + std::to_string(s.view->id);
+  throw NotFound("the study has no flattened segment " + std::to_string(id) +
+                 " (its segments: " + ids + ")");
+}
+
+double OpenStudy::colon_start_mm(int id) const {
+  for (const ColonSpan& span : view->layout.segments)
+    if (span.id == id) return span.start_mm;
+  throw NotFound("the study has no segment " + std::to_string(id));
+}
+
+const OpenSegment& OpenStudy::segment_named(const std::string& text) const {
+  if (text.empty()) return segments.front();
+  if (text.size() > 4 || text.find_first_not_of("0123456789") != std::string::npos)
+    throw InvalidInputError("segment must be a segment id (a small number), not '" + text + "'");
+  return segment(std::stoi(text));
+}
 
 OpenStudies::OpenStudies(const StudyStore& store, Options options)
     : store_(store), options_(std::move(options)) {
@@ -89,6 +166,9 @@ json OpenStudies::summary(const std::string& id) {
     for (const char* key : {"input", "colon_length_mm", "rectangle", "distortion", "segments",
                             "genus_before", "genus_after", "timings_s", "warnings"})
       if (study.contains(key)) summary[key] = study[key];
+    const ColonLayout layout = read_colon_layout(store_.study_dir(id));
+    summary["layout"] = layout_json(id, layout);
+    summary["coverage"] = layout.coverage();
   } catch (const std::exception&) {
     // Not kept: it may heal. The reason names server paths, so it stays out of the API.
     return {{"error", "study.json unreadable"}};
@@ -126,18 +206,23 @@ std::shared_ptr<OpenStudy> OpenStudies::load(const std::string& id) {
     throw Conflict("study '" + id + "' is " + to_string(record->status) + ", not ready");
   ++opened_total_;
   auto s = std::make_shared<OpenStudy>();
-  // The renderer starts on this thread, so its GPU's worker threads (llvmpipe's) keep the
-  // readers' priority; reading the study and preparing its scene (seconds of CPU) run in the
-  // background, so that other studies' tiles keep theirs meanwhile.
-  s->renderer = std::make_unique<render::Renderer>(options_.renderer);
-  run_in_background([&] {
-    s->view = std::make_shared<const StudyView>(open_study(store_.study_dir(id)));
-    s->renderer->set_scene(s->view->segments.front().scene);
-  });
-  const auto& mesh = s->view->segments.front().scene->mesh;
-  s->full = render::flat_image_size(mesh.width_mm, mesh.height_mm);
-  s->version = study_content_version(
-      store_.study_dir(id), std::string(render::kRendererVersion) + "\n" + s->renderer->device());
+  // Reading the study and preparing its scenes (seconds of CPU) run in the background, so that
+  // other studies' tiles keep their priority meanwhile; each renderer starts on this thread, so
+  // its GPU's worker threads (llvmpipe's) keep the readers' priority.
+  run_in_background(
+      [&] { s->view = std::make_shared<const StudyView>(open_study(store_.study_dir(id))); });
+  for (const StudySegmentView& view : s->view->segments) {
+    OpenSegment segment;
+    segment.view = &view;
+    segment.renderer = std::make_unique<render::Renderer>(options_.renderer);
+    run_in_background([&] { segment.renderer->set_scene(view.scene); });
+    segment.full = render::flat_image_size(view.scene->mesh.width_mm, view.scene->mesh.height_mm);
+    s->segments.push_back(std::move(segment));
+  }
+  join_segment_meshes(*s);
+  s->version =
+      study_content_version(store_.study_dir(id), std::string(render::kRendererVersion) + "\n" +
+                                                      s->segments.front().renderer->device());
   return s;
 }
 

@@ -21,14 +21,30 @@
 
 namespace colonflat::server {
 
-/// One opened study. Its members never change once it is shared; drawing with `renderer` goes
-/// through the service's RenderGate.
-struct OpenStudy {
-  std::shared_ptr<const StudyView> view;
+/// One flattened segment of an opened study: its image and its renderer (each segment's scene is
+/// its own; drawing goes through the service's RenderGate).
+struct OpenSegment {
+  const StudySegmentView* view = nullptr;  ///< in OpenStudy::view
   std::unique_ptr<render::Renderer> renderer;
   render::FlatImageSize full;  ///< the IIIF image: render::flat_image_size of the rectangle
-  std::string version;         ///< study_content_version: the flattening and the renderer
-  uint64_t last_used = 0;      ///< OpenStudies' clock at the latest request; guarded by it
+};
+
+/// One opened study. Its members never change once it is shared.
+struct OpenStudy {
+  std::shared_ptr<const StudyView> view;
+  std::vector<OpenSegment> segments;  ///< the flattened ones, rectum → cecum
+  std::string version;                ///< study_content_version: the flattening and the renderer
+  /// Every flattened segment's wall in one mesh: the overview shows the whole colon.
+  render::Points3f colon_positions;
+  render::Faces colon_faces;
+  uint64_t last_used = 0;  ///< OpenStudies' clock at the latest request; guarded by it
+
+  /// The segment with this id; NotFound (naming the study's segments) if there is none.
+  [[nodiscard]] const OpenSegment& segment(int id) const;
+  /// Where segment `id` starts along the whole colon (its layout span), mm from the anal end.
+  [[nodiscard]] double colon_start_mm(int id) const;
+  /// The segment a request names ("segment" query parameter text; empty: the first).
+  [[nodiscard]] const OpenSegment& segment_named(const std::string& text) const;
 };
 
 class OpenStudies {

@@ -7,25 +7,35 @@ using nlohmann::json;
 
 namespace {
 
-// A finding at (u, v): its wall point is looked up (the body's own point is never trusted), and
-// a size is measured between two wall points in 3D (straight, mm) — never in the flat image,
-// whose scale varies.
+// The segment an annotation names ("segment": an id; absent: the first, the rectum end).
+const OpenSegment& annotated_segment(const OpenStudy& s, const json& in) {
+  if (!in.contains("segment")) return s.segments.front();
+  if (!in["segment"].is_number_integer())
+    throw InvalidInputError("segment must be a segment id (an integer)");
+  return s.segment(in["segment"].get<int>());
+}
+
+// A finding at (u, v) of one segment: its wall point is looked up (the body's own point is never
+// trusted), and a size is measured between two wall points in 3D (straight, mm) — never in the
+// flat image, whose scale varies.
 json annotation_body(const OpenStudy& s, const json& in) {
   if (!in.is_object()) throw InvalidInputError("an annotation is a JSON object");
+  const OpenSegment& segment = annotated_segment(s, in);
   const auto wall = [&](const json& at, const char* what) {
     if (!at.is_object() || !at.contains("u") || !at.contains("v") || !at["u"].is_number() ||
         !at["v"].is_number())
       throw InvalidInputError(std::string(what) + " needs numbers u and v (mm)");
-    const auto p =
-        s.view->segments.front().locator->at_uv(at["u"].get<double>(), at["v"].get<double>());
+    const auto p = segment.view->locator->at_uv(at["u"].get<double>(), at["v"].get<double>());
     if (!p) throw InvalidInputError(std::string(what) + ": no wall is shown there");
     return *p;
   };
   const render::WallPoint p = wall(in, "the annotation");
-  json out = {{"u", p.uv.x()},
+  json out = {{"segment", segment.view->id},
+              {"u", p.uv.x()},
               {"v", p.uv.y()},
               {"point_lps", {p.position_lps.x(), p.position_lps.y(), p.position_lps.z()}},
               {"arclength_mm", p.camera_s_mm},
+              {"colon_mm", s.colon_start_mm(segment.view->id) + p.camera_s_mm},
               {"label", in.value("label", "")},
               {"author", in.value("author", "")}};
   if (!out["label"].is_string() || !out["author"].is_string())

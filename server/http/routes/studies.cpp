@@ -155,10 +155,9 @@ void mount_study_files(httplib::Server& http, ServiceContext& c, const std::stri
     if (kind != "flat" && kind != "surface")
       throw InvalidInputError("kind must be flat or surface, not '" + kind + "'");
     const auto s = c.studies.get(req.matches[1]);
+    const int segment = s->segment_named(text_param_or(req, "segment", "")).view->id;
     send_study_file(c, req, res,
-                    kind == "surface"
-                        ? "surface.ply"
-                        : "flat-" + std::to_string(s->view->segments.front().id) + ".ply",
+                    kind == "surface" ? "surface.ply" : "flat-" + std::to_string(segment) + ".ply",
                     "application/octet-stream");
   });
 }

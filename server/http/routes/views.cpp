@@ -10,47 +10,78 @@ using nlohmann::json;
 
 namespace {
 
-const StudySegmentView& segment(const OpenStudy& s) { return s.view->segments.front(); }
+// The segment a request names (?segment=, default the first, the rectum end).
+const OpenSegment& segment_of(const OpenStudy& s, const httplib::Request& req) {
+  return s.segment_named(text_param_or(req, "segment", ""));
+}
 
-// The wall point shown at the request's (u, v); NotFound where the image shows no wall.
-render::WallPoint point_at_uv(const OpenStudy& s, const httplib::Request& req) {
+// The wall point shown at the request's (u, v) of its segment; NotFound where the image shows
+// no wall.
+render::WallPoint point_at_uv(const OpenSegment& segment, const httplib::Request& req) {
   const double u = number_param(req, "u"), v = number_param(req, "v");
-  const auto p = segment(s).locator->at_uv(u, v);
+  const auto p = segment.view->locator->at_uv(u, v);
   if (!p)
     throw NotFound("no wall is shown at (u, v) = (" + std::to_string(u) + ", " + std::to_string(v) +
-                   ") mm");
+                   ") mm of segment " + std::to_string(segment.view->id));
   return *p;
 }
 
-// The ruler along the colon: per band of v, the centerline arclength and the wall's scale.
-json ruler_json(const OpenStudy& s, int bands) {
-  const auto& mesh = segment(s).scene->mesh;
-  json v = json::array(), arclength = json::array(), scale = json::array();
+// The ruler of one segment: per band of v, the centerline arclength (within the segment and
+// along the whole colon) and the wall's scale.
+json ruler_json(const OpenStudy& s, const OpenSegment& segment, int bands) {
+  const auto& mesh = segment.view->scene->mesh;
+  const double start = s.colon_start_mm(segment.view->id);
+  json v = json::array(), arclength = json::array(), colon = json::array(), scale = json::array();
   for (const RulerBand& b : flat_ruler(mesh, bands)) {
     v.push_back(0.5 * (b.v0_mm + b.v1_mm));
     arclength.push_back(b.arclength_mm);
+    colon.push_back(start + b.arclength_mm);
     scale.push_back(b.wall_mm_per_flat_mm);
   }
   // The image spans u ∈ [−band, W + band]: the viewer maps its columns to u with these.
   const double band = render::flat_band_mm(mesh.width_mm);
-  return {{"width_mm", mesh.width_mm},
+  return {{"segment", segment.view->id},
+          {"width_mm", mesh.width_mm},
           {"height_mm", mesh.height_mm},
           {"band_mm", band},
           {"image_u_mm", {-band, mesh.width_mm + band}},
-          {"image_width", s.full.width},
-          {"image_height", s.full.height},
+          {"image_width", segment.full.width},
+          {"image_height", segment.full.height},
           {"v_mm", v},
           {"arclength_mm", arclength},
+          {"colon_mm", colon},
           {"wall_mm_per_flat_mm", scale}};
 }
 
-json locate_json(const OpenStudy& s, const Eigen::Vector3d& lps) {
-  const render::WallPoint p = segment(s).locator->nearest(lps);
+json map_json(const OpenStudy& s, const OpenSegment& segment, const httplib::Request& req) {
+  const render::WallPoint p = point_at_uv(segment, req);
   json j = wall_point_json(p);
+  j["segment"] = segment.view->id;
+  j["point_lps"] = j["position_lps"];
+  j["arclength_mm"] = p.camera_s_mm;
+  j["colon_mm"] = s.colon_start_mm(segment.view->id) + p.camera_s_mm;
+  return j;
+}
+
+// The wall point nearest to an LPS point over every flattened segment, and where its segment's
+// image shows it.
+json locate_json(const OpenStudy& s, const Eigen::Vector3d& lps) {
+  const OpenSegment* best = nullptr;
+  render::WallPoint p;
+  for (const OpenSegment& segment : s.segments) {
+    const render::WallPoint q = segment.view->locator->nearest(lps);
+    if (!best || q.distance_mm < p.distance_mm) {
+      best = &segment;
+      p = q;
+    }
+  }
+  json j = wall_point_json(p);
+  j["segment"] = best->view->id;
   j["u"] = p.uv.x();  // canonical, in [0, W]
   j["v"] = p.uv.y();
+  j["colon_mm"] = s.colon_start_mm(best->view->id) + p.camera_s_mm;
   // Near the cut the image shows the point twice: its copy in the overlap band.
-  const double w = segment(s).scene->mesh.width_mm;
+  const double w = best->view->scene->mesh.width_mm;
   const auto twin = render::flat_twin_u(std::clamp(p.uv.x(), 0.0, w), w);
   j["u_twin"] = twin ? json(*twin) : json(nullptr);
   return j;
@@ -58,16 +89,17 @@ json locate_json(const OpenStudy& s, const Eigen::Vector3d& lps) {
 
 void view3d(ServiceContext& c, const httplib::Request& req, httplib::Response& res) {
   const auto s = c.studies.get(req.matches[1]);
+  const OpenSegment& segment = segment_of(*s, req);
   LinkedViewOptions o;
   o.fov_deg = number_param_or(req, "fov", 90);
-  render::EndoluminalRequest r = endoluminal_at(*segment(*s).scene, point_at_uv(*s, req), o);
+  render::EndoluminalRequest r = endoluminal_at(*segment.view->scene, point_at_uv(segment, req), o);
   r.width = int(number_param_or(req, "width", 512));
   r.height = int(number_param_or(req, "height", 512));
   if (req.has_param("mode")) r.mode = render::parse_render_mode(req.get_param_value("mode"));
   render::RgbaImage image;
   {
     const RenderGate::Pass pass = c.render_gate.enter();
-    image = s->renderer->render_endoluminal(r).image;
+    image = segment.renderer->render_endoluminal(r).image;
   }
   send_image(res, image, render::ImageFormat::kPng);
 }
@@ -79,18 +111,21 @@ void mpr(ServiceContext& c, const httplib::Request& req, httplib::Response& res)
   if (window == "soft") window = "soft-tissue";
   o.window = render::window_preset(window);
   o.mpr_px = int(number_param_or(req, "size", 512));
-  const render::MprRequest r = mpr_at(
-      point_at_uv(*s, req), render::parse_mpr_plane(text_param_or(req, "plane", "axial")), o);
+  const render::MprRequest r =
+      mpr_at(point_at_uv(segment_of(*s, req), req),
+             render::parse_mpr_plane(text_param_or(req, "plane", "axial")), o);
   send_image(res, render::render_mpr(*s->view->ct, r), render::ImageFormat::kPng);
 }
 
+// The whole colon (every flattened segment) from outside, the point and its segment's cut and
+// centerline marked.
 void overview(ServiceContext& c, const httplib::Request& req, httplib::Response& res) {
   const auto s = c.studies.get(req.matches[1]);
-  const auto& seg = segment(*s);
-  render::OverviewRequest r = overview_at(seg, point_at_uv(*s, req));
+  const OpenSegment& segment = segment_of(*s, req);
+  render::OverviewRequest r = overview_at(*segment.view, point_at_uv(segment, req));
   r.width = int(number_param_or(req, "width", r.width));
   r.height = int(number_param_or(req, "height", r.height));
-  send_image(res, render::render_overview(seg.scene->mesh.positions, seg.scene->mesh.faces, r),
+  send_image(res, render::render_overview(s->colon_positions, s->colon_faces, r),
              render::ImageFormat::kPng);
 }
 
@@ -99,15 +134,12 @@ void overview(ServiceContext& c, const httplib::Request& req, httplib::Response&
 void mount_view_routes(httplib::Server& http, ServiceContext& c) {
   const std::string study = kStudyRoute;
   http.Get(study + "/ruler", [&c](const httplib::Request& req, httplib::Response& res) {
-    send_json(res,
-              ruler_json(*c.studies.get(req.matches[1]), int(number_param_or(req, "bands", 1024))));
+    const auto s = c.studies.get(req.matches[1]);
+    send_json(res, ruler_json(*s, segment_of(*s, req), int(number_param_or(req, "bands", 1024))));
   });
   http.Get(study + "/map", [&c](const httplib::Request& req, httplib::Response& res) {
-    const render::WallPoint p = point_at_uv(*c.studies.get(req.matches[1]), req);
-    json j = wall_point_json(p);
-    j["point_lps"] = j["position_lps"];
-    j["arclength_mm"] = p.camera_s_mm;
-    send_json(res, j);
+    const auto s = c.studies.get(req.matches[1]);
+    send_json(res, map_json(*s, segment_of(*s, req), req));
   });
   http.Get(study + "/locate", [&c](const httplib::Request& req, httplib::Response& res) {
     send_json(

@@ -147,7 +147,7 @@ TEST_F(Service, InfoJsonDescribesAnImageService3AtFullResolution) {
       iiif("info.json"), {{"X-Forwarded-Proto", "https"}, {"Host", "colon.example.org"}});
   ASSERT_TRUE(proxied);
   const std::string id = body_json(proxied)["id"];
-  EXPECT_EQ(id.rfind("https://colon.example.org/iiif/3/" + *id_ + "~", 0), 0u) << id;
+  EXPECT_EQ(id.rfind("https://colon.example.org/iiif/3/" + *id_ + "-1~", 0), 0u) << id;
 }
 
 TEST_F(Service, TilesDecodeAtTheirSizeAtSeveralLevelsAndFormats) {
