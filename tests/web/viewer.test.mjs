@@ -386,3 +386,73 @@ describe('the reading-room viewer', { timeout: 900000 }, () => {
     assert.deepEqual(consoleErrors.filter((e) => !/status of 401/.test(e)), []);
   });
 });
+
+// A colon collapsed in the sigmoid flattens into two segments: the viewer offers both, states the
+// gap between them, shows the rectum end in 3D at once, and a finding placed in the second
+// segment is found again through the findings list.
+describe('a collapsed colon in the viewer', { timeout: 900000 }, () => {
+  let work, server, base, browser, page, studyId;
+  const consoleErrors = [];
+
+  before(async () => {
+    fs.mkdirSync(output, { recursive: true });
+    work = fs.mkdtempSync(path.join(os.tmpdir(), 'colonflat-web-collapsed-'));
+    const phantom = spawnSync(cli, ['phantom', '--out', path.join(work, 'phantom'), '--size', 'small',
+                                    '--collapsed'], { stdio: 'ignore' });
+    assert.equal(phantom.status, 0, 'colonflat phantom --collapsed failed');
+    ({ server, base } = await startServer(work));
+    studyId = await createStudy(base, 'phantom/ct.nii.gz');
+    await waitStatus(base, studyId, ['ready']);
+    browser = await chromium.launch({ executablePath: '/usr/bin/chromium', headless: true,
+                                      args: CHROMIUM_FLAGS });
+    page = await browser.newPage({ viewport: { width: 1280, height: 720 } });
+    page.on('console', (m) => { if (m.type() === 'error') consoleErrors.push(m.text()); });
+    page.on('pageerror', (e) => consoleErrors.push(String(e)));
+  });
+
+  after(async () => {
+    if (browser) await browser.close();
+    if (server) await stopServer(server);
+    if (work) fs.rmSync(work, { recursive: true, force: true });
+  });
+
+  it('offers every segment, states the gap and shows the rectum end in 3D at load', async () => {
+    await page.goto(`${base}/#/study/${studyId}`);
+    const buttons = page.locator('#segments button');
+    await eventually(async () => await buttons.count() === 2, 'two segment buttons');
+    assert.match(await page.locator('#segments .gap').innerText(), /collapsed: \d+ mm not visible/);
+    assert.match(await buttons.nth(0).getAttribute('class'), /\bon\b/);
+    await imageLoaded(page, '#view3d');  // no click: the linked views start at the rectum end
+    assert.match(await page.locator('#where').innerText(), /segment 1/);
+    await page.screenshot({ path: path.join(output, '10-collapsed-segment-1.png') });
+  });
+
+  it('places a finding in the second segment and finds it again from the list', async () => {
+    await page.locator('#segments button[data-segment="2"]').click();
+    await eventually(async () => /\bon\b/.test(await page.locator('#segments button[data-segment="2"]')
+      .getAttribute('class')), 'segment 2 is shown');
+    await page.locator('#label').fill('polyp in segment 2');
+    await page.locator('[data-tool="mark"]').click();
+    const box = await page.locator('#flat-view').boundingBox();
+    await page.mouse.click(box.x + box.width / 2, box.y + box.height / 2);
+    await eventually(async () => (await api(base, `/api/v1/studies/${studyId}/annotations`))
+      .body.annotations.length === 1, 'the finding was stored');
+    const [finding] = (await api(base, `/api/v1/studies/${studyId}/annotations`)).body.annotations;
+    assert.equal(finding.segment, 2);
+    await page.locator('#segments button[data-segment="1"]').click();
+    await eventually(async () => /\bon\b/.test(await page.locator('#segments button[data-segment="1"]')
+      .getAttribute('class')), 'segment 1 is shown');
+    assert.equal(await page.locator('#flat-view .finding').count(), 0, 'not marked on segment 1');
+    await page.locator(`#findings li[data-id="${finding.id}"]`).click();
+    await eventually(async () => /\bon\b/.test(await page.locator('#segments button[data-segment="2"]')
+      .getAttribute('class')), 'selecting the finding opened segment 2');
+    await eventually(async () => await page.locator('#flat-view .finding').count() >= 1,
+                     'the finding is marked on segment 2');
+    assert.match(await page.locator(`#findings li[data-id="${finding.id}"]`).innerText(), /segment 2/);
+    await page.screenshot({ path: path.join(output, '11-collapsed-finding-in-segment-2.png') });
+  });
+
+  it('logged no console errors', () => {
+    assert.deepEqual(consoleErrors.filter((e) => !/status of 401/.test(e)), []);
+  });
+});

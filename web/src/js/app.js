@@ -23,6 +23,7 @@ const flat = new FlatView(document.getElementById('flat-view'), document.getElem
                           document.getElementById('scale'));
 const views = new LinkedViews(flat, (u, v) => flat.mark('cursor', u, v, 'marker'), showError);
 const findings = new Findings(flat, (item) => inspect(item), showError);
+findings.onSegment = () => showSegments();
 
 function inspect({ u, v }) {
   flat.mark('cursor', u, v, 'marker');
@@ -57,11 +58,53 @@ async function openStudy(id) {
       [input.series_description || input.study_description || study.input_name,
        study.colon_length_mm ? `colon ${(study.colon_length_mm / 10).toFixed(0)} cm` : '']
         .filter(Boolean).join(' · ');
-    await flat.open(id, document.getElementById('mode').value);
+    flat.layout = study.layout || null;
+    const first = flat.layout ? flat.layout.segments.find((s) => s.flattened) : null;
+    await flat.open(id, document.getElementById('mode').value, first ? first.id : 1);
+    showSegments();
     await findings.load(id);
+    // The linked views start at the rectum end, not empty.
+    inspect({ u: flat.ruler.width_mm / 2, v: Math.min(10, flat.ruler.height_mm / 2) });
   } catch (e) {
     showError(e);
   }
+}
+
+// The segment bar: every segment in order (a button for each flattened one, its stretch of the
+// colon in cm) and every gap between them with its length — what no image shows, said so.
+function showSegments() {
+  const bar = document.getElementById('segments');
+  bar.replaceChildren();
+  const layout = flat.layout;
+  if (!layout) return;
+  const cm = (mm) => (mm / 10).toFixed(0);
+  layout.segments.forEach((segment, k) => {
+    if (k > 0) {
+      const gap = layout.gaps[k - 1];
+      const note = document.createElement('span');
+      note.className = 'gap';
+      note.textContent = gap.note;
+      bar.append(note);
+    }
+    const button = document.createElement('button');
+    button.dataset.segment = segment.id;
+    button.textContent = `Segment ${segment.id} · ${cm(segment.start_mm)}–${cm(segment.end_mm)} cm`;
+    button.disabled = !segment.flattened;
+    if (!segment.flattened) button.title = 'not flattened: review in 2D';
+    button.classList.toggle('on', segment.id === flat.segment);
+    button.addEventListener('click', async () => {
+      clearError();
+      try {
+        await flat.open(flat.studyId, undefined, segment.id);
+        showSegments();
+        findings.render();
+        inspect({ u: flat.ruler.width_mm / 2, v: Math.min(10, flat.ruler.height_mm / 2) });
+      } catch (e) {
+        showError(e);
+      }
+    });
+    bar.append(button);
+  });
 }
 
 function openList() {

@@ -11,6 +11,7 @@ export class Findings {
     this.items = [];
     this.current = -1;
     this.pending = null;  // the first point of a measurement
+    this.onSegment = () => {};  // told when selecting a finding opened another segment
     this.list = document.getElementById('findings');
     document.getElementById('export').addEventListener('click', () => this.exportJson());
   }
@@ -55,7 +56,8 @@ export class Findings {
 
   async add(body) {
     try {
-      const created = await sendJson('POST', studyPath(this.studyId, '/annotations'), body);
+      const created = await sendJson('POST', studyPath(this.studyId, '/annotations'),
+                                     { ...body, segment: this.flat.segment });
       this.items.push(created);
       this.current = this.items.length - 1;
       this.render();
@@ -85,22 +87,27 @@ export class Findings {
     this.select(this.items.indexOf(next));
   }
 
-  select(index) {
+  // Shows a finding, opening its segment first when another one is shown.
+  async select(index) {
     this.current = index;
     const item = this.items[index];
+    if (segmentOf(item) !== this.flat.segment) {
+      await this.flat.open(this.studyId, undefined, segmentOf(item));
+      this.onSegment(segmentOf(item));
+    }
     this.render();
     this.flat.goTo(item.u, item.v, 80);
     this.onSelect(item);
   }
 
+  // Along the whole colon, from the rectum end.
   sorted() {
-    return [...this.items].sort((a, b) => a.v - b.v);
+    return [...this.items].sort((a, b) => where(a) - where(b));
   }
 
   describe(item) {
-    const s = item.arclength_mm ?? this.flat.arclengthAt(item.v);
     const size = item.size && item.size.mm !== undefined ? `, ${item.size.mm.toFixed(1)} mm` : '';
-    return `${item.label || 'finding'} — ${(s / 10).toFixed(1)} cm${size}`;
+    return `${item.label || 'finding'} — segment ${segmentOf(item)}, ${(where(item) / 10).toFixed(1)} cm${size}`;
   }
 
   render() {
@@ -121,8 +128,11 @@ export class Findings {
       });
       li.append(remove);
       this.list.append(li);
-      this.flat.mark(`finding-${item.id}`, item.u, item.v,
-                     index === this.current ? 'finding current' : 'finding');
+      // The image shows one segment: only its findings are marked on it.
+      if (segmentOf(item) === this.flat.segment)
+        this.flat.mark(`finding-${item.id}`, item.u, item.v,
+                       index === this.current ? 'finding current' : 'finding');
+      else this.flat.unmark(`finding-${item.id}`);
     }
   }
 
@@ -136,4 +146,14 @@ export class Findings {
     link.click();
     setTimeout(() => URL.revokeObjectURL(link.href), 1000);
   }
+}
+
+// A finding's segment (findings from before segments were stored lie on the first).
+function segmentOf(item) {
+  return item.segment ?? 1;
+}
+
+// A finding's place along the whole colon, mm from the rectum end.
+function where(item) {
+  return item.colon_mm ?? item.arclength_mm ?? item.v;
 }

@@ -22,22 +22,27 @@ export class FlatView {
     this.info = null;
     this.ruler = null;
     this.mode = 'default';
+    this.segment = 1;    // the flattened segment shown (its id in the study's layout)
+    this.layout = null;  // the study record's layout: every segment and gap, in order
     this.onClick = () => {};
     this.overlays = new Map();  // key -> element
   }
 
-  async open(studyId, mode = this.mode) {
+  // Shows one flattened segment of the study (each segment is its own IIIF image, `{id}-{k}`).
+  async open(studyId, mode = this.mode, segment = this.segment) {
+    const same = studyId === this.studyId && segment === this.segment;
     this.studyId = studyId;
     this.mode = mode;
+    this.segment = segment;
     const [info, ruler] = await Promise.all([
-      getJson(`/iiif/3/${studyId}/info.json`),
-      getJson(`/api/v1/studies/${studyId}/ruler?bands=2048`),
+      getJson(`/iiif/3/${studyId}-${segment}/info.json`),
+      getJson(`/api/v1/studies/${studyId}/ruler?bands=2048&segment=${segment}`),
     ]);
     this.info = info;
     this.ruler = ruler;
     if (!this.viewer) this.createViewer();
     this.viewer.setAjaxHeaders(authHeaders());
-    const bounds = this.viewer.world.getItemCount() ? this.viewer.viewport.getBounds() : null;
+    const bounds = same && this.viewer.world.getItemCount() ? this.viewer.viewport.getBounds() : null;
     this.viewer.open(this.tileSource());
     this.viewer.addOnceHandler('open', () => {
       if (bounds) this.viewer.viewport.fitBounds(bounds, true);
@@ -48,6 +53,16 @@ export class FlatView {
 
   setMode(mode) {
     if (mode !== this.mode && this.studyId) this.open(this.studyId, mode);
+  }
+
+  // The query naming a point (u, v) of the segment shown, for the linked views.
+  pointQuery(u, v) {
+    return `?segment=${this.segment}&u=${u.toFixed(3)}&v=${v.toFixed(3)}`;
+  }
+
+  // Centerline mm from the rectum end of the whole colon at v of the segment shown.
+  colonAt(v) {
+    return interpolate(this.ruler.v_mm, this.ruler.colon_mm || this.ruler.arclength_mm, v);
   }
 
   // The render mode is the IIIF quality (info.json's extraQualities); endoluminal is default.
@@ -266,10 +281,12 @@ export class FlatView {
     // The map's scale varies along the colon, so ticks bunch where it is shrunk: every tick is
     // drawn, a label only where it has room.
     let lastLabel = -Infinity;
+    // Labels count from the rectum end of the whole colon, so they run on across segments.
+    const offset = this.colonAt(0) - this.arclengthAt(0);
     for (let s = Math.ceil(first / step) * step; s <= total; s += step) {
       const x = this.elementX(this.vAtArclength(s));
       if (x < -40 || x > width + 40) continue;
-      const label = `${(s / 10).toFixed(step < 10 ? 1 : 0)} cm`;
+      const label = `${((s + offset) / 10).toFixed(step < 10 ? 1 : 0)} cm`;
       const room = Math.abs(x - lastLabel) > g.measureText(label).width + 14;
       g.beginPath();
       g.moveTo(x, 0);
@@ -279,8 +296,12 @@ export class FlatView {
       g.fillText(label, x, 20);
       lastLabel = x;
     }
-    this.drawEndLabel(g, 'rectum', this.elementX(0), width, 'left');
-    this.drawEndLabel(g, 'cecum', this.elementX(this.ruler.height_mm), width, 'right');
+    const segments = this.layout ? this.layout.segments : [];
+    const isFirst = !segments.length || segments[0].id === this.segment;
+    const isLast = !segments.length || segments[segments.length - 1].id === this.segment;
+    this.drawEndLabel(g, isFirst ? 'rectum' : `segment ${this.segment} starts`, this.elementX(0), width, 'left');
+    this.drawEndLabel(g, isLast ? 'cecum' : `segment ${this.segment} ends`,
+                      this.elementX(this.ruler.height_mm), width, 'right');
     this.drawScaleBar();
   }
 

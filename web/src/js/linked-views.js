@@ -44,12 +44,12 @@ export class LinkedViews {
   async show(u, v) {
     const generation = ++this.generation;
     this.point = { u, v };
-    const query = `?u=${u.toFixed(3)}&v=${v.toFixed(3)}`;
+    const query = this.flat.pointQuery(u, v);
     try {
       const wall = await getJson(studyPath(this.flat.studyId, `/map${query}`));
       if (generation !== this.generation) return;
       document.getElementById('where').textContent =
-        `${(wall.arclength_mm / 10).toFixed(1)} cm from the rectum`;
+        `segment ${wall.segment} · ${((wall.colon_mm ?? wall.arclength_mm) / 10).toFixed(1)} cm from the rectum`;
       this.point.wall = wall;
       await Promise.all([
         this.setImage('view3d', `/view3d${query}&width=384&height=384`, generation),
@@ -63,7 +63,7 @@ export class LinkedViews {
 
   showMprs(generation) {
     const { u, v } = this.point;
-    const query = `?u=${u.toFixed(3)}&v=${v.toFixed(3)}&size=256&window=${this.window}`;
+    const query = `${this.flat.pointQuery(u, v)}&size=256&window=${this.window}`;
     return Promise.all(['axial', 'coronal', 'sagittal'].map((plane) =>
       this.setImage(`mpr-${plane}`, `/mpr${query}&plane=${plane}`, generation)));
   }

@@ -9,7 +9,7 @@ function row(item, index) {
   const cells = [
     String(index + 1),
     item.label || 'finding',
-    `${(item.arclength_mm / 10).toFixed(1)} cm`,
+    `${((item.colon_mm ?? item.arclength_mm) / 10).toFixed(1)} cm (segment ${item.segment ?? 1})`,
     item.size ? `${item.size.mm.toFixed(1)} mm` : '',
     item.point_lps.map((x) => x.toFixed(1)).join(', '),
   ];
@@ -23,7 +23,7 @@ function row(item, index) {
   image.alt = `endoluminal view of finding ${index + 1}`;
   view.append(image);
   tr.append(view);
-  imageUrl(studyPath(id, `/view3d?u=${item.u}&v=${item.v}&width=320&height=320`))
+  imageUrl(studyPath(id, `/view3d?segment=${item.segment ?? 1}&u=${item.u}&v=${item.v}&width=320&height=320`))
     .then((url) => { image.src = url; })
     .catch(() => { image.alt = 'view unavailable'; });
   return tr;
@@ -46,8 +46,14 @@ async function main() {
     fact('Study UID', input.study_instance_uid || '');
     fact('Colon length', study.colon_length_mm ? `${(study.colon_length_mm / 10).toFixed(1)} cm` : '');
     fact('Findings', String(body.annotations.length));
+    // The wall no flattened image shows is stated, never dropped.
+    const layout = study.layout || { gaps: [], segments: [] };
+    fact('Flattened', study.coverage !== undefined
+      ? `${(study.coverage * 100).toFixed(0)} % of the colon in ${layout.segments.filter((x) => x.flattened).length} segment(s)`
+      : '');
+    for (const gap of layout.gaps) fact('Not visible', gap.note);
     fact('Printed', new Date().toLocaleString());
-    const findings = [...body.annotations].sort((a, b) => a.arclength_mm - b.arclength_mm);
+    const findings = [...body.annotations].sort((a, b) => (a.colon_mm ?? a.arclength_mm) - (b.colon_mm ?? b.arclength_mm));
     document.querySelector('#report tbody').append(...findings.map(row));
   } catch (e) {
     const error = document.getElementById('error');
