@@ -55,7 +55,8 @@ int main(int argc, char** argv) {
       fs::temp_directory_path() / ("colonflat-bench-prerender-" + std::to_string(::getpid()));
   const auto timed = [&] {
     const auto start = std::chrono::steady_clock::now();
-    PyramidResult r = prerender_pyramid(argv[1], out, options);
+    // The first segment's pyramid (the phantom has one): the rates are per segment.
+    PyramidResult r = prerender_pyramid(argv[1], out, options).segments.front();
     return std::pair(
         r, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   };

@@ -20,6 +20,7 @@ using nlohmann::json;
 namespace {
 
 constexpr const char* kManifest = ".colonflat-pyramid.json";
+constexpr const char* kPresentationManifest = "manifest.json";
 
 // The directory's own name, also for "dir/" and "." spellings.
 std::string directory_name(const fs::path& dir) {
@@ -285,18 +286,17 @@ std::string pyramid_descriptor(const PyramidOptions& o, const PyramidPlan& plan,
                                           : dzi_xml(o, plan);
 }
 
-PyramidResult prerender_pyramid(const fs::path& study_dir, const fs::path& out,
+namespace {
+
+// One segment's pyramid in `out` (validated by the caller's prepare_out).
+PyramidResult prerender_segment(const StudySegmentView& segment, const fs::path& out,
                                 const PyramidOptions& options, const TileProgressFn& progress) {
-  check_options(options);  // before opening the study, which reads the whole CT
-  if (!fs::is_directory(study_dir))
-    throw InvalidInputError("the study directory " + study_dir.string() + " does not exist");
-  const StudyView study = open_study(study_dir);
-  const auto scene = study.segments.front().scene;
+  const auto scene = segment.scene;
   PyramidResult result;
+  result.segment = segment.id;
   result.plan =
       plan_pyramid(render::flat_image_size(scene->mesh.width_mm, scene->mesh.height_mm), options);
   const json wanted = manifest(options, result.plan, scene->mesh);
-  prepare_out(out, wanted);
   render::RendererOptions renderer_options;
   renderer_options.backend = options.backend;
   render::Renderer renderer(renderer_options);
@@ -323,6 +323,122 @@ PyramidResult prerender_pyramid(const fs::path& study_dir, const fs::path& out,
   result.rendered = int64_t(pending.size());
   write_file_atomically(descriptor, pyramid_descriptor(options, result.plan, out));
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+// An out that holds only what a previous run wrote (segment pyramids and the manifest), or
+// nothing; InvalidInputError otherwise.
+void check_study_out(const fs::path& out) {
+  if (fs::exists(out) && !fs::is_directory(out))
+    throw InvalidInputError(out.string() + " exists and is not a directory");
+  if (!fs::exists(out)) return;
+  for (const auto& e : fs::directory_iterator(out)) {
+    const std::string name = e.path().filename().string();
+    const bool ours = name == kPresentationManifest || name.find(".tmp-") != std::string::npos ||
+                      (e.is_directory() && name.rfind("segment-", 0) == 0);
+    if (!ours)
+      throw InvalidInputError(out.string() + " is not empty and holds no colonflat pyramid ('" +
+                              name + "' is not ours)");
+  }
+}
+
+std::string segment_label(const ColonSpan& span) {
+  return "Segment " + std::to_string(span.id) + ": " +
+         std::to_string(std::lround(span.start_mm / 10)) + "-" +
+         std::to_string(std::lround(span.end_mm / 10)) + " cm from the rectum end";
+}
+
+}  // namespace
+
+json presentation_manifest(const std::string& base, const StudyView& study,
+                           const std::vector<PyramidResult>& pyramids,
+                           const PyramidOptions& options) {
+  json canvases = json::array(), summary = json::array();
+  for (const PyramidResult& p : pyramids) {
+    const std::string canvas = base + "/canvas/" + std::to_string(p.segment);
+    const std::string service = base + "/" + segment_directory(p.segment);
+    std::string label = "Segment " + std::to_string(p.segment);
+    for (const ColonSpan& span : study.layout.segments)
+      if (span.id == p.segment) label = segment_label(span);
+    const std::string media = options.tile_format == "png" ? "image/png" : "image/jpeg";
+    const json image = {
+        {"id", service + "/full/max/0/default." + options.tile_format},
+        {"type", "Image"},
+        {"format", media},
+        {"width", p.plan.full.width},
+        {"height", p.plan.full.height},
+        {"service",
+         json::array({{{"id", service}, {"type", "ImageService3"}, {"profile", "level0"}}})}};
+    const json painting = {{"id", canvas + "/page/image"},
+                           {"type", "Annotation"},
+                           {"motivation", "painting"},
+                           {"body", image},
+                           {"target", canvas}};
+    canvases.push_back({{"id", canvas},
+                        {"type", "Canvas"},
+                        {"label", {{"en", {label}}}},
+                        {"width", p.plan.full.width},
+                        {"height", p.plan.full.height},
+                        {"items", json::array({{{"id", canvas + "/page"},
+                                                {"type", "AnnotationPage"},
+                                                {"items", json::array({painting})}}})}});
+  }
+  for (const ColonGap& g : study.layout.gaps)
+    summary.push_back("collapsed between segments " + std::to_string(g.after_id) + " and " +
+                      std::to_string(g.before_id) + ": " +
+                      std::to_string(std::lround(g.length_mm())) + " mm not visible, review in 2D");
+  for (const ColonSpan& s : study.layout.segments)
+    if (!s.flattened)
+      summary.push_back("segment " + std::to_string(s.id) + " could not be flattened: " +
+                        std::to_string(std::lround(s.end_mm - s.start_mm)) +
+                        " mm not visible, review in 2D");
+  if (summary.empty()) summary.push_back("the whole colon is flattened");
+  return {{"@context", "http://iiif.io/api/presentation/3/context.json"},
+          {"id", base + "/" + kPresentationManifest},
+          {"type", "Manifest"},
+          {"label",
+           {{"en",
+             {"colonflat flattened colon, " + std::to_string(pyramids.size()) +
+              (pyramids.size() == 1 ? " segment" : " segments") + ", rectum first"}}}},
+          {"summary", {{"en", summary}}},
+          {"behavior", {"individuals"}},
+          {"items", canvases}};
+}
+
+std::string segment_directory(int segment_id) { return "segment-" + std::to_string(segment_id); }
+
+StudyPyramids prerender_pyramid(const fs::path& study_dir, const fs::path& out,
+                                const PyramidOptions& options, const TileProgressFn& progress) {
+  check_options(options);  // before opening the study, which reads the whole CT
+  if (!fs::is_directory(study_dir))
+    throw InvalidInputError("the study directory " + study_dir.string() + " does not exist");
+  const StudyView study = open_study(study_dir);
+  check_study_out(out);
+  // Each segment's pyramid is checked before any is written: a refused run writes nothing.
+  const std::string base = options.base_url.empty() ? directory_name(out) : options.base_url;
+  std::vector<PyramidOptions> segment_options;
+  for (const StudySegmentView& segment : study.segments) {
+    PyramidOptions o = options;
+    o.base_url = base + "/" + segment_directory(segment.id);
+    const auto& mesh = segment.scene->mesh;
+    prepare_out(
+        out / segment_directory(segment.id),
+        manifest(o, plan_pyramid(render::flat_image_size(mesh.width_mm, mesh.height_mm), o), mesh));
+    segment_options.push_back(o);
+  }
+  StudyPyramids result;
+  std::error_code ec;
+  fs::remove(out / kPresentationManifest, ec);  // written again once every pyramid is whole
+  for (size_t k = 0; k < study.segments.size(); ++k)
+    result.segments.push_back(prerender_segment(study.segments[k],
+                                                out / segment_directory(study.segments[k].id),
+                                                segment_options[k], progress));
+  if (options.format == PyramidFormat::kIiif) {
+    result.manifest = out / kPresentationManifest;
+    write_file_atomically(
+        result.manifest,
+        presentation_manifest(base, study, result.segments, options).dump(2) + "\n");
+  }
   return result;
 }
 

@@ -1,8 +1,8 @@
 #pragma once
-// A study's flattened colon prerendered as a static tile pyramid that any web server can serve
-// and any IIIF or Deep Zoom viewer opens without colonflat: the same full image, tiles and
-// render requests as the service's (render/flat_tiles.hpp), so every tile has the bytes the
-// service would send for the same request.
+// A study's flattened colon prerendered as static tile pyramids, one per segment, that any web
+// server can serve and any IIIF or Deep Zoom viewer opens without colonflat: the same full image,
+// tiles and render requests as the service's (render/flat_tiles.hpp), so every tile has the bytes
+// the service would send for the same request.
 //
 // Formats (out is the pyramid's directory):
 //   iiif  IIIF Image API 3.0 level 0: out/info.json (profile level0; tiles 256 with the scale
@@ -21,12 +21,14 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include "core/render/flat_tiles.hpp"
 #include "core/render/renderer.hpp"
+#include "core/study/study_scene.hpp"
 
 namespace colonflat {
 
@@ -83,6 +85,7 @@ struct PyramidPlan {
                                              const std::filesystem::path& out);
 
 struct PyramidResult {
+  int segment = 0;  ///< the flattened segment's id
   PyramidPlan plan;
   int64_t rendered = 0;  ///< tiles rendered and written by this run
   int64_t skipped = 0;   ///< tiles that already existed
@@ -90,16 +93,36 @@ struct PyramidResult {
   std::string device;    ///< the renderer's
 };
 
-/// Tiles written so far of those this run renders (skipped ones not counted).
+/// A whole study prerendered: a pyramid per flattened segment, in order, and for IIIF the
+/// Presentation 3 manifest that lists them (empty path for DZI).
+struct StudyPyramids {
+  std::vector<PyramidResult> segments;
+  std::filesystem::path manifest;
+};
+
+/// Tiles written so far of those this run renders of one segment (skipped ones not counted).
 using TileProgressFn = std::function<void(int64_t done, int64_t total)>;
 
-/// Prerenders the first flattened segment of the study at study_dir into out (created if
-/// needed). Everything is validated before anything is written: InvalidInputError for bad
-/// options (see plan_pyramid; an unknown mode or format), a directory that is not a ray-castable
-/// study (open_study), or an out that is a non-empty directory holding no pyramid or one made
-/// with other options; IoError if a file cannot be written, Error from the renderer.
-PyramidResult prerender_pyramid(const std::filesystem::path& study_dir,
+/// "segment-{id}": a segment's pyramid directory under the study's out.
+[[nodiscard]] std::string segment_directory(int segment_id);
+
+/// Prerenders every flattened segment of the study at study_dir, rectum first, each into
+/// out/segment-{id}/ (a pyramid as described above, its IIIF id `base/segment-{id}` with base
+/// options.base_url or out's name), then for IIIF out/manifest.json: a IIIF Presentation 3
+/// Manifest with one Canvas per segment in order (label: its stretch of the colon), each painted
+/// by its level-0 image service, and a summary stating every collapsed gap and unflattened
+/// segment ("not visible, review in 2D"). The manifest is removed at the start and written last.
+/// Everything is validated before anything is written: InvalidInputError for bad options (see
+/// plan_pyramid; an unknown mode or format), a directory that is not a ray-castable study
+/// (open_study), or an out that holds something else or pyramids made with other options;
+/// IoError if a file cannot be written, Error from the renderer.
+StudyPyramids prerender_pyramid(const std::filesystem::path& study_dir,
                                 const std::filesystem::path& out, const PyramidOptions& options,
                                 const TileProgressFn& progress = {});
+
+/// The IIIF Presentation 3 manifest of `pyramids` (prerender_pyramid's), served under `base`.
+[[nodiscard]] nlohmann::json presentation_manifest(const std::string& base, const StudyView& study,
+                                                   const std::vector<PyramidResult>& pyramids,
+                                                   const PyramidOptions& options);
 
 }  // namespace colonflat

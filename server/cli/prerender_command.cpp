@@ -15,14 +15,25 @@ struct PrerenderArgs {
   PyramidOptions options;
 };
 
-void print_summary(const PyramidResult& r, const PyramidOptions& o, const std::string& out) {
-  const double rate = r.seconds > 0 ? double(r.rendered) / r.seconds : 0.0;
-  std::cout << std::fixed << std::setprecision(1) << "pyramid written to " << out << ": "
-            << r.plan.full.width << " x " << r.plan.full.height << " px, levels 0-"
-            << r.plan.levels.back().level << " of 0-" << r.plan.finest_level << ", " << r.plan.tiles
-            << " tiles (" << r.rendered << " rendered, " << r.skipped << " already there) in "
-            << r.seconds << " s, " << rate << " tiles/s on " << r.device << "\n  open "
-            << (std::filesystem::path(out) / pyramid_descriptor_path(o)).string() << "\n";
+void print_summary(const StudyPyramids& pyramids, const PyramidOptions& o, const std::string& out) {
+  std::cout << std::fixed << std::setprecision(1) << "pyramids written to " << out << ": "
+            << pyramids.segments.size()
+            << (pyramids.segments.size() == 1 ? " segment" : " segments") << "\n";
+  for (const PyramidResult& r : pyramids.segments) {
+    const double rate = r.seconds > 0 ? double(r.rendered) / r.seconds : 0.0;
+    std::cout << "  segment " << r.segment << ": " << r.plan.full.width << " x "
+              << r.plan.full.height << " px, levels 0-" << r.plan.levels.back().level << " of 0-"
+              << r.plan.finest_level << ", " << r.plan.tiles << " tiles (" << r.rendered
+              << " rendered, " << r.skipped << " already there) in " << r.seconds << " s, " << rate
+              << " tiles/s on " << r.device << ": "
+              << (std::filesystem::path(out) / segment_directory(r.segment) /
+                  pyramid_descriptor_path(o))
+                     .string()
+              << "\n";
+  }
+  if (!pyramids.manifest.empty())
+    std::cout << "  open " << pyramids.manifest.string()
+              << " (IIIF Presentation 3: every segment in order)\n";
 }
 
 }  // namespace
@@ -31,7 +42,8 @@ Command add_prerender_command(CLI::App& app) {
   auto args = std::make_shared<PrerenderArgs>();
   CLI::App* cmd = app.add_subcommand(
       "prerender",
-      "Write a study's flattened colon as a static tile pyramid (IIIF level 0 or Deep Zoom)");
+      "Write a study's flattened colon as static tile pyramids, one per segment (IIIF level 0 "
+      "with a Presentation 3 manifest, or Deep Zoom)");
   cmd->add_option("study", args->study, "Study directory written by `colonflat flatten`")
       ->required();
   cmd->add_option("--out", args->out, "Pyramid directory (created; resumed if it holds one)")
@@ -55,7 +67,7 @@ Command add_prerender_command(CLI::App& app) {
     args->options.format = parse_pyramid_format(args->format);
     args->options.backend = render::parse_backend(args->backend);
     ProgressBar bar;
-    const PyramidResult result = prerender_pyramid(
+    const StudyPyramids result = prerender_pyramid(
         args->study, args->out, args->options, [&bar](int64_t done, int64_t total) {
           bar.update_count("prerender: tiles", done, total, "tiles");
         });

@@ -365,7 +365,7 @@ describe('the reading-room viewer', { timeout: 900000 }, () => {
     const files = await staticServer(root);
     const url = `http://127.0.0.1:${files.address().port}`;
     try {
-      for (const [name, src] of [['iiif', 'colon-iiif/info.json'], ['dzi', 'dzi/colon.dzi']]) {
+      for (const [name, src] of [['iiif', 'colon-iiif/segment-1/info.json'], ['dzi', 'dzi/segment-1/colon.dzi']]) {
         const viewer = await browser.newPage({ viewport: { width: 1100, height: 400 } });
         const tiles = [];
         viewer.on('response', (r) => { if (r.url().endsWith('.jpg')) tiles.push(r.status()); });

@@ -40,7 +40,7 @@ std::map<std::string, fs::file_time_type> tile_files(const fs::path& dir) {
   for (const auto& e : fs::recursive_directory_iterator(dir)) {
     const std::string name = e.path().filename().string();
     if (!e.is_regular_file() || name == "info.json" || name.ends_with(".dzi") ||
-        name == ".colonflat-pyramid.json")
+        name == ".colonflat-pyramid.json" || name == "manifest.json")
       continue;
     files[fs::relative(e.path(), dir).generic_string()] = e.last_write_time();
   }
@@ -54,6 +54,9 @@ testing::CommandResult prerender(const fs::path& study, const fs::path& out,
 }
 
 json read_json(const fs::path& p) { return json::parse(read_file_bytes(p)); }
+
+// The first segment's pyramid in a prerendered study's directory (the phantom has one segment).
+fs::path seg1(const fs::path& out) { return out / "segment-1"; }
 
 // The IIIF tile paths of levels 0..max_level as a level-0 client derives them from info.json
 // alone (scale factor s: a grid of 256·s full pixels, output ceil(region / s)).
@@ -90,11 +93,18 @@ TEST(Prerender, IiifPyramidHasEveryTileAtItsSizeAndALevel0InfoJson) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("tiles/s"), std::string::npos) << "progress and rate: " << r.output;
   EXPECT_NE(r.output.find("ETA"), std::string::npos) << r.output;
-  const json info = read_json(out / "info.json");
+  const json info = read_json(seg1(out) / "info.json");
   EXPECT_EQ(info["@context"], "http://iiif.io/api/image/3/context.json");
   EXPECT_EQ(info["profile"], "level0");
   EXPECT_EQ(info["type"], "ImageService3");
-  EXPECT_EQ(info["id"], "colon-iiif");
+  EXPECT_EQ(info["id"], "colon-iiif/segment-1");
+  // The Presentation 3 manifest lists the study's segments in order (the phantom has one).
+  const json manifest = read_json(out / "manifest.json");
+  EXPECT_EQ(manifest["type"], "Manifest");
+  ASSERT_EQ(manifest["items"].size(), 1u);
+  const json& body = manifest["items"][0]["items"][0]["items"][0]["body"];
+  EXPECT_EQ(body["service"][0]["id"], "colon-iiif/segment-1");
+  EXPECT_EQ(body["width"], info["width"]);
   EXPECT_EQ(info["height"], 16384);  // the service's full size
   // ... whose columns include the overlap band across the cut on both sides.
   const json rect = read_json(testing::small_study_dir() / "study.json")["rectangle"];
@@ -104,20 +114,51 @@ TEST(Prerender, IiifPyramidHasEveryTileAtItsSizeAndALevel0InfoJson) {
   EXPECT_EQ(info["tiles"][0]["width"], 256);
   EXPECT_EQ(info["tiles"][0]["scaleFactors"], json::array({16, 32, 64}));  // levels 0-2 of 0-6
   const auto expected = expected_iiif_tiles(info);
-  const auto files = tile_files(out);
+  const auto files = tile_files(seg1(out));
   EXPECT_EQ(files.size(), expected.size());
   for (const auto& [path, size] : expected) {
     ASSERT_TRUE(files.count(path)) << path;
-    const render::RgbaImage image = decode_file(out / path);
+    const render::RgbaImage image = decode_file(seg1(out) / path);
     EXPECT_EQ(image.width, size.first) << path;
     EXPECT_EQ(image.height, size.second) << path;
   }
   const int64_t w = info["width"];
   const auto& sizes = info["sizes"];
   ASSERT_EQ(sizes.size(), 1u);
-  EXPECT_TRUE(fs::exists(out / ("full/" + std::to_string(sizes[0]["width"].get<int>()) + "," +
-                                std::to_string(sizes[0]["height"].get<int>()) + "/0/default.jpg")));
+  EXPECT_TRUE(
+      fs::exists(seg1(out) / ("full/" + std::to_string(sizes[0]["width"].get<int>()) + "," +
+                              std::to_string(sizes[0]["height"].get<int>()) + "/0/default.jpg")));
   EXPECT_EQ(sizes[0]["width"], ceil_div(w, 64));
+}
+
+// A collapsed colon: one pyramid per segment, and a manifest that lists them in order and says
+// what no pyramid shows.
+TEST(Prerender, EverySegmentOfACollapsedColonHasItsPyramidInTheManifest) {
+  TempDir dir;
+  const fs::path out = dir / "colon";
+  const auto r = prerender(testing::small_study_dir(1, 4, true), out,
+                           "--format iiif --max-level 0 --base-url https://pacs.example.org/colon");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("2 segments"), std::string::npos) << r.output;
+  const json manifest = read_json(out / "manifest.json");
+  EXPECT_EQ(manifest["@context"], "http://iiif.io/api/presentation/3/context.json");
+  EXPECT_EQ(manifest["id"], "https://pacs.example.org/colon/manifest.json");
+  ASSERT_EQ(manifest["items"].size(), 2u);
+  for (int k = 1; k <= 2; ++k) {
+    const json& canvas = manifest["items"][size_t(k - 1)];
+    EXPECT_NE(canvas["label"]["en"][0].get<std::string>().find("Segment " + std::to_string(k)),
+              std::string::npos)
+        << canvas["label"];
+    const json info = read_json(out / ("segment-" + std::to_string(k)) / "info.json");
+    EXPECT_EQ(info["id"], "https://pacs.example.org/colon/segment-" + std::to_string(k));
+    const json& body = canvas["items"][0]["items"][0]["body"];
+    EXPECT_EQ(body["service"][0]["id"], info["id"]);
+    EXPECT_EQ(canvas["width"], info["width"]);
+    EXPECT_EQ(canvas["height"], info["height"]);
+  }
+  EXPECT_NE(manifest["summary"]["en"][0].get<std::string>().find("mm not visible"),
+            std::string::npos)
+      << manifest["summary"];
 }
 
 TEST(Prerender, DziPyramidHasEveryLevelDownToOnePixel) {
@@ -126,7 +167,7 @@ TEST(Prerender, DziPyramidHasEveryLevelDownToOnePixel) {
   const auto r = prerender(testing::small_study_dir(), out,
                            "--format dzi --max-level 9 --tile-format png --name flat");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  const std::string xml = read_file_bytes(out / "flat.dzi");
+  const std::string xml = read_file_bytes(seg1(out) / "flat.dzi");
   EXPECT_NE(xml.find("xmlns=\"http://schemas.microsoft.com/deepzoom/2008\""), std::string::npos);
   EXPECT_NE(xml.find("TileSize=\"256\""), std::string::npos) << xml;
   EXPECT_NE(xml.find("Overlap=\"0\""), std::string::npos) << xml;
@@ -140,7 +181,7 @@ TEST(Prerender, DziPyramidHasEveryLevelDownToOnePixel) {
     const int64_t lw = ceil_div(w, int64_t(1) << (14 - level)), lh = h >> (14 - level);
     for (int64_t row = 0; row * 256 < lh; ++row)
       for (int64_t col = 0; col * 256 < lw; ++col, ++expected) {
-        const fs::path tile = out / "flat_files" / std::to_string(level) /
+        const fs::path tile = seg1(out) / "flat_files" / std::to_string(level) /
                               (std::to_string(col) + "_" + std::to_string(row) + ".png");
         ASSERT_TRUE(fs::exists(tile)) << tile;
         const render::RgbaImage image = decode_file(tile);
@@ -148,21 +189,21 @@ TEST(Prerender, DziPyramidHasEveryLevelDownToOnePixel) {
         EXPECT_EQ(image.height, std::min<int64_t>(256, lh - row * 256)) << tile;
       }
   }
-  EXPECT_EQ(tile_files(out).size(), expected);
+  EXPECT_EQ(tile_files(seg1(out)).size(), expected);
 }
 
 TEST(Prerender, ResumingRewritesExactlyTheMissingTiles) {
   TempDir dir;
   const fs::path out = dir / "dzi", study = testing::small_study_dir();
   ASSERT_EQ(prerender(study, out, "--format dzi --max-level 10").exit_code, 0);
-  const auto before = tile_files(out);
+  const auto before = tile_files(seg1(out));
   ASSERT_GT(before.size(), 5u);
   std::vector<std::string> removed;
   std::map<std::string, std::string> bytes;
   for (auto it = before.rbegin(); removed.size() < 3; ++it) {
     removed.push_back(it->first);
-    bytes[it->first] = read_file_bytes(out / it->first);
-    fs::remove(out / it->first);
+    bytes[it->first] = read_file_bytes(seg1(out) / it->first);
+    fs::remove(seg1(out) / it->first);
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(20));  // a rewrite would change mtimes
   const auto again = prerender(study, out, "--format dzi --max-level 10");
@@ -170,13 +211,13 @@ TEST(Prerender, ResumingRewritesExactlyTheMissingTiles) {
   EXPECT_NE(again.output.find("(3 rendered, " + std::to_string(before.size() - 3)),
             std::string::npos)
       << again.output;
-  const auto after = tile_files(out);
+  const auto after = tile_files(seg1(out));
   EXPECT_EQ(after.size(), before.size());
   for (const auto& [path, time] : before) {
     ASSERT_TRUE(after.count(path)) << path;
     const bool was_removed = std::find(removed.begin(), removed.end(), path) != removed.end();
     if (was_removed)
-      EXPECT_EQ(read_file_bytes(out / path), bytes[path]) << path;  // the same tile again
+      EXPECT_EQ(read_file_bytes(seg1(out) / path), bytes[path]) << path;  // the same tile again
     else
       EXPECT_EQ(after.at(path), time) << path << " was rewritten";
   }
@@ -200,16 +241,16 @@ TEST(Prerender, ACrashLeavesOnlyCompleteTilesAndNoDescriptor) {
       "kill -KILL $pid 2>/dev/null && wait $pid; exit 0";
   ASSERT_EQ(std::system(command.c_str()), 0);
   ASSERT_TRUE(fs::exists(out));
-  if (fs::exists(out / "info.json")) GTEST_SKIP() << "the run finished before the kill";
-  EXPECT_FALSE(fs::exists(out / "info.json"));
-  for (const auto& [path, time] : tile_files(out)) {
+  if (fs::exists(seg1(out) / "info.json")) GTEST_SKIP() << "the run finished before the kill";
+  EXPECT_FALSE(fs::exists(seg1(out) / "info.json"));
+  for (const auto& [path, time] : tile_files(seg1(out))) {
     if (path.find(".tmp-") != std::string::npos) continue;  // the interrupted write's
-    EXPECT_NO_THROW((void)decode_file(out / path)) << path;
+    EXPECT_NO_THROW((void)decode_file(seg1(out) / path)) << path;
   }
   const auto r = prerender(study, out, "--format iiif --max-level 5");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  const auto expected = expected_iiif_tiles(read_json(out / "info.json"));
-  const auto files = tile_files(out);
+  const auto expected = expected_iiif_tiles(read_json(seg1(out) / "info.json"));
+  const auto files = tile_files(seg1(out));
   EXPECT_EQ(files.size(), expected.size());  // every tile, and no temporary left
   for (const auto& [path, size] : expected) EXPECT_TRUE(files.count(path)) << path;
 }
@@ -261,10 +302,10 @@ TEST(Prerender, TilesAreByteIdenticalToTheServices) {
                              "--format iiif --mode " + mode + " --tile-format " + format +
                                  " --max-level " + std::to_string(level));
     ASSERT_EQ(r.exit_code, 0) << r.output;
-    const json info = read_json(out / "info.json");
+    const json info = read_json(seg1(out) / "info.json");
     EXPECT_EQ(info["width"], served["width"]);
     EXPECT_EQ(info["height"], served["height"]);
-    const auto files = tile_files(out);
+    const auto files = tile_files(seg1(out));
     ASSERT_GE(files.size(), 7u);
     for (const auto& [path, time] : files) {
       // The pyramid's one mode is its default quality; the service names it.
@@ -273,7 +314,8 @@ TEST(Prerender, TilesAreByteIdenticalToTheServices) {
       auto tile = c.Get(url);
       ASSERT_TRUE(tile) << url;
       ASSERT_EQ(tile->status, 200) << url << ": " << tile->body;
-      EXPECT_TRUE(tile->body == read_file_bytes(out / path)) << url << " differs from " << path;
+      EXPECT_TRUE(tile->body == read_file_bytes(seg1(out) / path))
+          << url << " differs from " << path;
     }
   }
 }
