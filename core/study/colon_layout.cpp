@@ -4,6 +4,12 @@
 
 namespace colonflat {
 
+const ColonSpan& ColonLayout::span(int id) const {
+  for (const ColonSpan& s : segments)
+    if (s.id == id) return s;
+  throw InvalidInputError("the colon layout has no segment " + std::to_string(id));
+}
+
 ColonLayout colon_layout(const std::vector<Centerline>& centerlines, const std::vector<int>& ids,
                          const std::vector<bool>& flattened) {
   if (centerlines.size() != ids.size() || ids.size() != flattened.size())

@@ -30,6 +30,8 @@ struct ColonLayout {
   std::vector<ColonGap> gaps;       ///< between consecutive segments, in order
   double length_mm = 0;             ///< segments and gaps
   double flattened_mm = 0;          ///< the flattened segments' centerline length
+  /// The span of segment `id`; InvalidInputError if the layout has none.
+  [[nodiscard]] const ColonSpan& span(int id) const;
   /// flattened_mm / length_mm: the share of the colon the flattened images show.
   [[nodiscard]] double coverage() const { return length_mm > 0 ? flattened_mm / length_mm : 0; }
 };

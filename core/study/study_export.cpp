@@ -69,13 +69,6 @@ std::vector<ExportPart> plan_parts(const StudyView& view, const StudyExportOptio
   return parts;
 }
 
-// Where a segment starts along the whole colon (its layout span), mm from the anal end.
-double colon_start_mm(const StudyView& view, int id) {
-  for (const ColonSpan& span : view.layout.segments)
-    if (span.id == id) return span.start_mm;
-  return 0;
-}
-
 }  // namespace
 
 std::vector<StudyExportFile> write_study_export(const StudyView& view, const FlatDraw& draw,
@@ -109,7 +102,7 @@ std::vector<StudyExportFile> write_study_export(const StudyView& view, const Fla
     const ExportPart& part = parts[size_t(k)];
     const render::FlatRequest& r = part.request;
     const int id = part.segment->id;
-    const double start = colon_start_mm(view, id);
+    const double start = view.layout.span(id).start_mm;
     flat.instance_number = k + 1;
     flat.image_comments =
         "part " + std::to_string(k + 1) + " of " + std::to_string(n) + ": segment " +

@@ -357,9 +357,7 @@ json presentation_manifest(const std::string& base, const StudyView& study,
   for (const PyramidResult& p : pyramids) {
     const std::string canvas = base + "/canvas/" + std::to_string(p.segment);
     const std::string service = base + "/" + segment_directory(p.segment);
-    std::string label = "Segment " + std::to_string(p.segment);
-    for (const ColonSpan& span : study.layout.segments)
-      if (span.id == p.segment) label = segment_label(span);
+    const std::string label = segment_label(study.layout.span(p.segment));
     const std::string media = options.tile_format == "png" ? "image/png" : "image/jpeg";
     const json image = {
         {"id", service + "/full/max/0/default." + options.tile_format},

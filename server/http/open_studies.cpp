@@ -74,12 +74,6 @@ const OpenSegment& OpenStudy::segment(int id) const {
                  " (its segments: " + ids + ")");
 }
 
-double OpenStudy::colon_start_mm(int id) const {
-  for (const ColonSpan& span : view->layout.segments)
-    if (span.id == id) return span.start_mm;
-  throw NotFound("the study has no segment " + std::to_string(id));
-}
-
 const OpenSegment& OpenStudy::segment_named(const std::string& text) const {
   if (text.empty()) return segments.front();
   if (text.size() > 4 || text.find_first_not_of("0123456789") != std::string::npos)

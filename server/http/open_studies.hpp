@@ -41,8 +41,6 @@ struct OpenStudy {
 
   /// The segment with this id; NotFound (naming the study's segments) if there is none.
   [[nodiscard]] const OpenSegment& segment(int id) const;
-  /// Where segment `id` starts along the whole colon (its layout span), mm from the anal end.
-  [[nodiscard]] double colon_start_mm(int id) const;
   /// The segment a request names ("segment" query parameter text; empty: the first).
   [[nodiscard]] const OpenSegment& segment_named(const std::string& text) const;
 };

@@ -35,7 +35,7 @@ json annotation_body(const OpenStudy& s, const json& in) {
               {"v", p.uv.y()},
               {"point_lps", {p.position_lps.x(), p.position_lps.y(), p.position_lps.z()}},
               {"arclength_mm", p.camera_s_mm},
-              {"colon_mm", s.colon_start_mm(segment.view->id) + p.camera_s_mm},
+              {"colon_mm", s.view->layout.span(segment.view->id).start_mm + p.camera_s_mm},
               {"label", in.value("label", "")},
               {"author", in.value("author", "")}};
   if (!out["label"].is_string() || !out["author"].is_string())

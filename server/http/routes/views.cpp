@@ -30,7 +30,7 @@ render::WallPoint point_at_uv(const OpenSegment& segment, const httplib::Request
 // along the whole colon) and the wall's scale.
 json ruler_json(const OpenStudy& s, const OpenSegment& segment, int bands) {
   const auto& mesh = segment.view->scene->mesh;
-  const double start = s.colon_start_mm(segment.view->id);
+  const double start = s.view->layout.span(segment.view->id).start_mm;
   json v = json::array(), arclength = json::array(), colon = json::array(), scale = json::array();
   for (const RulerBand& b : flat_ruler(mesh, bands)) {
     v.push_back(0.5 * (b.v0_mm + b.v1_mm));
@@ -59,7 +59,7 @@ json map_json(const OpenStudy& s, const OpenSegment& segment, const httplib::Req
   j["segment"] = segment.view->id;
   j["point_lps"] = j["position_lps"];
   j["arclength_mm"] = p.camera_s_mm;
-  j["colon_mm"] = s.colon_start_mm(segment.view->id) + p.camera_s_mm;
+  j["colon_mm"] = s.view->layout.span(segment.view->id).start_mm + p.camera_s_mm;
   return j;
 }
 
@@ -79,7 +79,7 @@ json locate_json(const OpenStudy& s, const Eigen::Vector3d& lps) {
   j["segment"] = best->view->id;
   j["u"] = p.uv.x();  // canonical, in [0, W]
   j["v"] = p.uv.y();
-  j["colon_mm"] = s.colon_start_mm(best->view->id) + p.camera_s_mm;
+  j["colon_mm"] = s.view->layout.span(best->view->id).start_mm + p.camera_s_mm;
   // Near the cut the image shows the point twice: its copy in the overlap band.
   const double w = best->view->scene->mesh.width_mm;
   const auto twin = render::flat_twin_u(std::clamp(p.uv.x(), 0.0, w), w);
