@@ -137,6 +137,26 @@ async function imageLoaded(page, selector) {
   }, selector, { timeout: 60000 });
 }
 
+// A server on a new phantom study (`phantomArgs` for `colonflat phantom`) made ready through the
+// API, and Chromium on a 1280×720 page that collects console errors into `consoleErrors`.
+async function readyStudyInChromium(prefix, phantomArgs, consoleErrors) {
+  fs.mkdirSync(output, { recursive: true });
+  const work = fs.mkdtempSync(path.join(os.tmpdir(), prefix));
+  const phantom = spawnSync(cli, ['phantom', '--out', path.join(work, 'phantom'), '--size', 'small',
+                                  ...phantomArgs], { stdio: 'ignore' });
+  assert.equal(phantom.status, 0, `colonflat phantom ${phantomArgs.join(' ')} failed`);
+  const { server, base } = await startServer(work);
+  const studyId = await createStudy(base, 'phantom/ct.nii.gz');
+  await waitStatus(base, studyId, ['ready']);
+  // playwright-core gives the browser a fresh temporary profile of its own.
+  const browser = await chromium.launch({ executablePath: '/usr/bin/chromium', headless: true,
+                                          args: CHROMIUM_FLAGS });
+  const page = await browser.newPage({ viewport: { width: 1280, height: 720 } });
+  page.on('console', (m) => { if (m.type() === 'error') consoleErrors.push(m.text()); });
+  page.on('pageerror', (e) => consoleErrors.push(String(e)));
+  return { work, server, base, studyId, browser, page };
+}
+
 describe('the reading-room viewer', { timeout: 900000 }, () => {
   let work, server, base, browser, page, studyId;
   const consoleErrors = [];
@@ -145,20 +165,8 @@ describe('the reading-room viewer', { timeout: 900000 }, () => {
   const shot = (name) => page.screenshot({ path: path.join(output, `${name}.png`) });
 
   before(async () => {
-    fs.mkdirSync(output, { recursive: true });
-    work = fs.mkdtempSync(path.join(os.tmpdir(), 'colonflat-web-'));
-    const phantom = spawnSync(cli, ['phantom', '--out', path.join(work, 'phantom'), '--size', 'small'],
-                              { stdio: 'ignore' });
-    assert.equal(phantom.status, 0, 'colonflat phantom failed');
-    ({ server, base } = await startServer(work));
-    studyId = await createStudy(base, 'phantom/ct.nii.gz');
-    await waitStatus(base, studyId, ['ready']);
-    // playwright-core gives the browser a fresh temporary profile of its own.
-    browser = await chromium.launch({ executablePath: '/usr/bin/chromium', headless: true,
-                                      args: CHROMIUM_FLAGS });
-    page = await browser.newPage({ viewport: { width: 1280, height: 720 } });
-    page.on('console', (m) => { if (m.type() === 'error') consoleErrors.push(m.text()); });
-    page.on('pageerror', (e) => consoleErrors.push(String(e)));
+    ({ work, server, base, studyId, browser, page } =
+      await readyStudyInChromium('colonflat-web-', [], consoleErrors));
     page.on('response', (r) => { if (r.url().includes('/iiif/3/')) tileRequests.push([r.url(), r.status()]); });
   });
 
@@ -395,19 +403,8 @@ describe('a collapsed colon in the viewer', { timeout: 900000 }, () => {
   const consoleErrors = [];
 
   before(async () => {
-    fs.mkdirSync(output, { recursive: true });
-    work = fs.mkdtempSync(path.join(os.tmpdir(), 'colonflat-web-collapsed-'));
-    const phantom = spawnSync(cli, ['phantom', '--out', path.join(work, 'phantom'), '--size', 'small',
-                                    '--collapsed'], { stdio: 'ignore' });
-    assert.equal(phantom.status, 0, 'colonflat phantom --collapsed failed');
-    ({ server, base } = await startServer(work));
-    studyId = await createStudy(base, 'phantom/ct.nii.gz');
-    await waitStatus(base, studyId, ['ready']);
-    browser = await chromium.launch({ executablePath: '/usr/bin/chromium', headless: true,
-                                      args: CHROMIUM_FLAGS });
-    page = await browser.newPage({ viewport: { width: 1280, height: 720 } });
-    page.on('console', (m) => { if (m.type() === 'error') consoleErrors.push(m.text()); });
-    page.on('pageerror', (e) => consoleErrors.push(String(e)));
+    ({ work, server, base, studyId, browser, page } =
+      await readyStudyInChromium('colonflat-web-collapsed-', ['--collapsed'], consoleErrors));
   });
 
   after(async () => {
