@@ -426,6 +426,16 @@ const StudySegmentRecord& StudyDocument::segment(int id) const {
   throw InvalidInputError("study.json: no segment " + std::to_string(id));
 }
 
+namespace {
+// The sum of one field over every segment.
+template <class T>
+T total(const std::vector<StudySegmentRecord>& segments, T StudySegmentRecord::*field) {
+  T sum{};
+  for (const auto& s : segments) sum += s.*field;
+  return sum;
+}
+}  // namespace
+
 double StudyDocument::colon_length_mm() const {
   double length = 0;
   for (const auto& s : segments)
@@ -434,28 +444,14 @@ double StudyDocument::colon_length_mm() const {
 }
 
 int StudyDocument::genus_before() const {
-  int g = 0;
-  for (const auto& s : segments) g += s.genus_before;
-  return g;
+  return total(segments, &StudySegmentRecord::genus_before);
 }
 
-int StudyDocument::genus_after() const {
-  int g = 0;
-  for (const auto& s : segments) g += s.genus_after;
-  return g;
-}
+int StudyDocument::genus_after() const { return total(segments, &StudySegmentRecord::genus_after); }
 
-size_t StudyDocument::vertices() const {
-  size_t n = 0;
-  for (const auto& s : segments) n += s.vertices;
-  return n;
-}
+size_t StudyDocument::vertices() const { return total(segments, &StudySegmentRecord::vertices); }
 
-size_t StudyDocument::faces() const {
-  size_t n = 0;
-  for (const auto& s : segments) n += s.faces;
-  return n;
-}
+size_t StudyDocument::faces() const { return total(segments, &StudySegmentRecord::faces); }
 
 std::vector<RemovedHandle> StudyDocument::handles() const {
   std::vector<RemovedHandle> out;

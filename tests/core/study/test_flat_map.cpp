@@ -8,6 +8,7 @@
 
 #include "core/phantom/phantom_truth.hpp"
 #include "core/study/flat_mesh_file.hpp"
+#include "tests/support/json_file.hpp"
 #include "tests/support/study_cache.hpp"
 
 namespace colonflat {
@@ -15,10 +16,7 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-json read_json(const fs::path& p) {
-  std::ifstream in(p);
-  return json::parse(in);
-}
+using testing::read_json;
 
 class FlatPhantom : public ::testing::Test {
  protected:

@@ -9,6 +9,7 @@
 
 #include "core/common/errors.hpp"
 #include "core/study/flat_mesh_file.hpp"
+#include "tests/support/json_file.hpp"
 #include "tests/support/temp_dir.hpp"
 
 namespace colonflat {
@@ -18,10 +19,7 @@ using nlohmann::json;
 
 fs::path gca(const std::string& name) { return fs::path(COLONFLAT_GCA_DATA) / name; }
 
-json read_json(const fs::path& p) {
-  std::ifstream in(p);
-  return json::parse(in);
-}
+using testing::read_json;
 
 class RealColon : public ::testing::TestWithParam<const char*> {};
 

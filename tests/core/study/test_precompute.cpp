@@ -9,6 +9,7 @@
 #include "core/io/nifti.hpp"
 #include "core/phantom/phantom_truth.hpp"
 #include "core/surface/mesh_io.hpp"
+#include "tests/support/json_file.hpp"
 #include "tests/support/study_cache.hpp"
 #include "tests/support/temp_dir.hpp"
 
@@ -18,10 +19,7 @@ namespace fs = std::filesystem;
 using Eigen::Vector3d;
 using nlohmann::json;
 
-json read_json(const fs::path& p) {
-  std::ifstream in(p);
-  return json::parse(in);
-}
+using testing::read_json;
 
 Vector3d vec(const json& j) { return {j[0].get<double>(), j[1].get<double>(), j[2].get<double>()}; }
 

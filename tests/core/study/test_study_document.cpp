@@ -10,6 +10,7 @@
 #include <initializer_list>
 
 #include "core/common/errors.hpp"
+#include "tests/support/json_file.hpp"
 #include "tests/support/study_cache.hpp"
 #include "tests/support/temp_dir.hpp"
 
@@ -18,10 +19,7 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-json read_json(const fs::path& p) {
-  std::ifstream in(p);
-  return json::parse(in);
-}
+using testing::read_json;
 
 fs::path write_text(const testing::TempDir& dir, const std::string& text) {
   const fs::path p = dir.path() / "study.json";

@@ -13,6 +13,7 @@
 #include "core/common/atomic_file.hpp"
 #include "core/render/flat_tiles.hpp"
 #include "core/render/image_encoding.hpp"
+#include "tests/support/json_file.hpp"
 #include "tests/support/phantom_cache.hpp"
 #include "tests/support/run_command.hpp"
 #include "tests/support/server_process.hpp"
@@ -53,7 +54,7 @@ testing::CommandResult prerender(const fs::path& study, const fs::path& out,
                        options + " --backend cpu");
 }
 
-json read_json(const fs::path& p) { return json::parse(read_file_bytes(p)); }
+using testing::read_json;
 
 // The first segment's pyramid in a prerendered study's directory (the phantom has one segment).
 fs::path seg1(const fs::path& out) { return out / "segment-1"; }
