@@ -70,8 +70,7 @@ ColonLayout layout_of(const StudyDocument& document, const std::vector<Centerlin
 
 }  // namespace
 
-ColonLayout read_colon_layout(const fs::path& dir) {
-  const StudyDocument document = read_study_document(dir / "study.json");
+ColonLayout read_colon_layout(const fs::path& dir, const StudyDocument& document) {
   return layout_of(document, segment_centerlines(dir, document));
 }
 

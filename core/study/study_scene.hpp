@@ -41,9 +41,10 @@ struct StudyView {
 /// flattened segment). The layout places every segment of centerline.json along the colon.
 StudyView open_study(const std::filesystem::path& dir);
 
-/// The layout of the study in `dir` (study.json's segments with centerline.json's centerlines)
-/// without reading its CT or meshes. Throws as open_study does for those two files.
-ColonLayout read_colon_layout(const std::filesystem::path& dir);
+/// The layout of the study in `dir` whose study.json is `document` (its segments with
+/// centerline.json's centerlines), without reading the CT or meshes. Throws as open_study does
+/// for centerline.json.
+ColonLayout read_colon_layout(const std::filesystem::path& dir, const StudyDocument& document);
 
 /// The segment's flat mesh as the renderer takes it (per-vertex "K" and "log_area" overlays).
 render::FlatMesh render_mesh(const FlatMeshFile& file);

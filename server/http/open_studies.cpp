@@ -156,11 +156,12 @@ json OpenStudies::summary(const std::string& id) {
   }
   json summary = json::object();
   try {  // read outside the lock: file I/O
-    const json study = to_json(read_study_document(store_.study_dir(id) / "study.json"));
+    const StudyDocument document = read_study_document(store_.study_dir(id) / "study.json");
+    const json study = to_json(document);
     for (const char* key : {"input", "colon_length_mm", "rectangle", "distortion", "segments",
                             "genus_before", "genus_after", "timings_s", "warnings"})
       if (study.contains(key)) summary[key] = study[key];
-    const ColonLayout layout = read_colon_layout(store_.study_dir(id));
+    const ColonLayout layout = read_colon_layout(store_.study_dir(id), document);
     summary["layout"] = layout_json(id, layout);
     summary["coverage"] = layout.coverage();
   } catch (const std::exception&) {
