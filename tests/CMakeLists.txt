@@ -63,6 +63,9 @@ elseif(NODE_EXECUTABLE)
            ${CMAKE_CURRENT_SOURCE_DIR}/web/viewer.test.mjs)
   set_tests_properties(web.viewer PROPERTIES LABELS integration TIMEOUT 900
     ENVIRONMENT "COLONFLAT_CLI=$<TARGET_FILE:colonflat>;COLONFLAT_TEST_OUTPUT=${CMAKE_BINARY_DIR}/test-output/web")
+  add_test(NAME web.layout COMMAND ${NODE_EXECUTABLE} --test --test-reporter=spec
+           ${CMAKE_CURRENT_SOURCE_DIR}/web/flat-layout.test.mjs)
+  set_tests_properties(web.layout PROPERTIES LABELS unit TIMEOUT 60)
 else()
   message(WARNING "node is missing: the browser tests of the viewer will not run")
 endif()

@@ -1,4 +1,4 @@
-// colonflat render: the flattened colon (or a region of it) as one image file.
+// colonflat render: the flattened colon (or a region of it) as image files, one per segment.
 #include <cmath>
 #include <fstream>
 #include <iostream>
@@ -41,6 +41,28 @@ render::FlatRequest flat_request(const RenderArgs& a, const render::RenderScene&
   return r;
 }
 
+// --segment N: that one; else every flattened segment, rectum end first (a region is a part of
+// one segment's rectangle, so it needs --segment when there are several).
+std::vector<const StudySegmentView*> segments_to_render(const RenderArgs& a,
+                                                        const StudyView& study) {
+  if (a.segment > 0) return {&study.segment(a.segment)};
+  if (!a.region.empty() && study.segments.size() > 1)
+    throw InvalidInputError("--region is a part of one segment's rectangle: give --segment (this "
+                            "study has " + std::to_string(study.segments.size()) + " segments)");
+  std::vector<const StudySegmentView*> all;
+  for (const StudySegmentView& s : study.segments) all.push_back(&s);
+  return all;
+}
+
+// --out itself for one segment; with every segment of several, --out's name with
+// "-segment-{id}" before its extension.
+std::filesystem::path segment_file(const RenderArgs& a, const StudyView& study, int id) {
+  const std::filesystem::path out = a.out;
+  if (a.segment > 0 || study.segments.size() == 1) return out;
+  return out.parent_path() /
+         (out.stem().string() + "-segment-" + std::to_string(id) + out.extension().string());
+}
+
 }  // namespace
 
 void write_image(const std::filesystem::path& path, const render::RgbaImage& image, int quality) {
@@ -69,7 +91,9 @@ Command add_render_command(CLI::App& app) {
   cmd->add_option("--region", args->region, "Part of the rectangle, u0,v0,u1,v1 in mm")
       ->delimiter(',')
       ->expected(4);
-  cmd->add_option("--segment", args->segment, "Segment id (default: the first flattened one)");
+  cmd->add_option("--segment", args->segment,
+                  "Segment id (default: every flattened segment, each to OUT-segment-{id}.EXT "
+                  "when there are several)");
   cmd->add_option("--quality", args->quality, "JPEG / WebP quality 1-100 (default 90)");
   cmd->add_option("--backend", args->backend, "auto (default), gpu or cpu");
   return [cmd, args]() -> int {
@@ -77,19 +101,19 @@ Command add_render_command(CLI::App& app) {
     std::string ext = std::filesystem::path(args->out).extension().string();
     (void)render::parse_image_format(ext.empty() ? ext : ext.substr(1));  // before the work
     const StudyView study = open_study(args->study);
-    const StudySegmentView& seg =
-        args->segment > 0 ? study.segment(args->segment) : study.segments.front();
-    const render::FlatRequest request = flat_request(*args, *seg.scene);
     render::RendererOptions options;
     options.backend = render::parse_backend(args->backend);
     render::Renderer renderer(options);
-    renderer.set_scene(seg.scene);
-    const render::RgbaImage image = renderer.render_flat(request);
-    write_image(args->out, image, args->quality);
-    std::cout << "rendered segment " << seg.id << ", " << request.width << " x " << request.height
-              << " px of u " << request.u0 << "-" << request.u1 << ", v " << request.v0 << "-"
-              << request.v1 << " mm (" << render::to_string(request.mode) << ") on "
-              << renderer.device() << " to " << args->out << "\n";
+    for (const StudySegmentView* seg : segments_to_render(*args, study)) {
+      const render::FlatRequest request = flat_request(*args, *seg->scene);
+      const std::filesystem::path out = segment_file(*args, study, seg->id);
+      renderer.set_scene(seg->scene);
+      write_image(out, renderer.render_flat(request), args->quality);
+      std::cout << "rendered segment " << seg->id << ", " << request.width << " x "
+                << request.height << " px of u " << request.u0 << "-" << request.u1 << ", v "
+                << request.v0 << "-" << request.v1 << " mm (" << render::to_string(request.mode)
+                << ") on " << renderer.device() << " to " << out.string() << "\n";
+    }
     return 0;
   };
 }

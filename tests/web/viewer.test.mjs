@@ -130,6 +130,19 @@ async function eventually(condition, what, seconds = 60) {
   assert.fail(`${what} within ${seconds} s`);
 }
 
+// The screen point half way between the two cut lines of a row (of a segment): on the wall, in
+// the middle of the row's length as far as it is on screen.
+async function rowCentre(page, { segment = 1, row } = {}) {
+  const selector = `#flat-view .cut-line[data-segment="${segment}"]` +
+                   (row === undefined ? '' : `[data-row="${row}"]`);
+  const lines = page.locator(selector);
+  await eventually(async () => await lines.count() >= 2, `the cut lines of ${selector}`);
+  const [a, b] = [await lines.nth(0).boundingBox(), await lines.nth(1).boundingBox()];
+  const flat = await page.locator('#flat-view').boundingBox();
+  const left = Math.max(a.x, flat.x), right = Math.min(a.x + a.width, flat.x + flat.width);
+  return { x: (left + right) / 2, y: (a.y + b.y) / 2 };
+}
+
 async function imageLoaded(page, selector) {
   await page.waitForFunction((s) => {
     const image = document.querySelector(s);
@@ -159,6 +172,7 @@ async function readyStudyInChromium(prefix, phantomArgs, consoleErrors) {
 
 describe('the reading-room viewer', { timeout: 900000 }, () => {
   let work, server, base, browser, page, studyId;
+  let rowsFill = 0;  // the share of the view the rows draw at load
   const consoleErrors = [];
   const tileRequests = [];
 
@@ -184,23 +198,44 @@ describe('the reading-room viewer', { timeout: 900000 }, () => {
     await shot('01-study-list');
   });
 
-  it('draws the flattened colon from IIIF tiles, with the ruler and the scale bar', async () => {
+  it('draws the flattened colon from IIIF tiles in stacked rows that fill the screen', async () => {
     await page.locator(`#studies tr[data-id="${studyId}"] a`).click();
     await page.waitForFunction(() => document.querySelector('#flat-view .openseadragon-canvas canvas'));
     await page.waitForFunction(() => /of wall here/.test(document.querySelector('#scale span').textContent));
     const tiles = () => tileRequests.filter(([url]) => /\/default\.jpg$/.test(url));
     await eventually(() => tiles().length > 0, 'a tile was requested');
-    await eventually(async () => await drawnFraction(page) > 0.05, 'tiles were drawn');
+    // A landscape screen opens on rows: the colon's start fills the view instead of a thin
+    // strip across a black screen.
+    assert.match(await page.locator('[data-layout="rows"]').getAttribute('class'), /\bon\b/);
+    await eventually(async () => (rowsFill = await drawnFraction(page)) > 0.5,
+                     'the rows fill more than half of the view');
     assert.ok(tiles().every(([, status]) => status === 200), JSON.stringify(tiles().slice(0, 5)));
-    // The true cut (u = 0 and u = W) is marked by two thin lines along the whole colon; beyond
-    // them the image repeats the wall (the overlap band).
-    const cuts = page.locator('#flat-view .cut-line');
-    await eventually(async () => await cuts.count() === 2, 'the cut is marked by two lines');
+    // The true cut (u = 0 and u = W) is marked by two thin lines along every row; beyond them
+    // the image repeats the wall (the overlap band).
+    const cuts = page.locator('#flat-view .cut-line[data-row="0"]');
+    await eventually(async () => await cuts.count() === 2, 'the cut is marked by two lines a row');
     const [first, second] = [await cuts.nth(0).boundingBox(), await cuts.nth(1).boundingBox()];
     for (const line of [first, second])
       assert.ok(line && line.width > 500 && line.height <= 4, JSON.stringify({ first, second }));
-    assert.ok(Math.abs(first.y - second.y) > 20, `the lines lie apart: ${JSON.stringify({ first, second })}`);
-    await shot('02-flattened-colon-1280');
+    assert.ok(Math.abs(first.y - second.y) > 60, `the lines lie apart: ${JSON.stringify({ first, second })}`);
+    const rows = await page.locator('#flat-view .cut-line').evaluateAll((lines) =>
+      new Set(lines.map((l) => l.dataset.row)).size);
+    assert.ok(rows >= 4, `a 1.2 m colon in rows of at most 30 cm: ${rows} rows`);
+    await shot('02-flattened-colon-rows-1280');
+  });
+
+  it('shows the single strip one click away, and the rows again', async () => {
+    await page.locator('[data-layout="strip"]').click();
+    const cuts = page.locator('#flat-view .cut-line');
+    await eventually(async () => await cuts.count() === 2, 'the strip: one row, two cut lines');
+    await page.waitForTimeout(1500);
+    await eventually(async () => await drawnFraction(page) > 0.03, 'the strip was drawn');
+    const stripFill = await drawnFraction(page);
+    assert.ok(rowsFill > 2.5 * stripFill, `rows fill ${rowsFill}, the strip ${stripFill}`);
+    await shot('02a-flattened-colon-strip-1280');
+    await page.locator('[data-layout="rows"]').click();
+    await eventually(async () => await cuts.count() >= 8, 'the rows again');
+    await eventually(async () => await drawnFraction(page) > 0.5, 'the rows were drawn');
   });
 
   it('resolves a click in the overlap band beyond the cut to its twin inside the rectangle', async () => {
@@ -228,8 +263,8 @@ describe('the reading-room viewer', { timeout: 900000 }, () => {
   });
 
   it('opens the 3D, MPR and overview images of a clicked point', async () => {
-    const box = await page.locator('#flat-view').boundingBox();
-    await page.mouse.click(box.x + box.width / 2, box.y + box.height / 2);
+    const centre = await rowCentre(page, { row: 0 });
+    await page.mouse.click(centre.x, centre.y);
     for (const id of ['#view3d', '#mpr-axial', '#mpr-coronal', '#mpr-sagittal', '#overview'])
       await imageLoaded(page, id);
     assert.match(await page.locator('#where').innerText(), /cm from the rectum/);
@@ -237,7 +272,7 @@ describe('the reading-room viewer', { timeout: 900000 }, () => {
   });
 
   it('moves the marker on the flat image when the 3D view moves forward', async () => {
-    const marker = page.locator('.marker');
+    const marker = page.locator('.marker').first();
     const before = await marker.boundingBox();
     const where = await page.locator('#where').innerText();
     await page.locator('[data-move="forward"]').click();
@@ -248,14 +283,15 @@ describe('the reading-room viewer', { timeout: 900000 }, () => {
 
   it('saves a marked finding and a measured one, and keeps them after a reload', async () => {
     const box = await page.locator('#flat-view').boundingBox();
+    const { y } = await rowCentre(page, { row: 0 });
     await page.locator('#label').fill('sessile polyp');
     await page.locator('[data-tool="mark"]').click();
-    await page.mouse.click(box.x + box.width * 0.4, box.y + box.height / 2);
+    await page.mouse.click(box.x + box.width * 0.4, y);
     await page.locator('#findings li', { hasText: 'sessile polyp' }).waitFor();
     await page.locator('#label').fill('measured');
     await page.locator('[data-tool="measure"]').click();
-    await page.mouse.click(box.x + box.width * 0.6, box.y + box.height / 2);
-    await page.mouse.click(box.x + box.width * 0.6 + 12, box.y + box.height / 2 + 4);
+    await page.mouse.click(box.x + box.width * 0.6, y);
+    await page.mouse.click(box.x + box.width * 0.6 + 12, y + 4);
     const measured = page.locator('#findings li', { hasText: 'measured' });
     await measured.waitFor();
     assert.match(await measured.innerText(), /\d+\.\d mm/);
@@ -395,9 +431,9 @@ describe('the reading-room viewer', { timeout: 900000 }, () => {
   });
 });
 
-// A colon collapsed in the sigmoid flattens into two segments: the viewer offers both, states the
-// gap between them, shows the rectum end in 3D at once, and a finding placed in the second
-// segment is found again through the findings list.
+// A colon collapsed in the sigmoid flattens into two segments: the viewer lays both out in rows,
+// states the gap between them, shows the rectum end in 3D at once, and a finding placed in the
+// second segment is found again through the findings list.
 describe('a collapsed colon in the viewer', { timeout: 900000 }, () => {
   let work, server, base, browser, page, studyId;
   const consoleErrors = [];
@@ -413,38 +449,51 @@ describe('a collapsed colon in the viewer', { timeout: 900000 }, () => {
     if (work) fs.rmSync(work, { recursive: true, force: true });
   });
 
-  it('offers every segment, states the gap and shows the rectum end in 3D at load', async () => {
+  it('fills the screen with rows of every segment, states the gap, shows the rectum end in 3D', async () => {
     await page.goto(`${base}/#/study/${studyId}`);
     const buttons = page.locator('#segments button');
     await eventually(async () => await buttons.count() === 2, 'two segment buttons');
     assert.match(await page.locator('#segments .gap').innerText(), /collapsed: \d+ mm not visible/);
-    assert.match(await buttons.nth(0).getAttribute('class'), /\bon\b/);
+    await eventually(async () => /\bon\b/.test(await buttons.nth(0).getAttribute('class')),
+                     'segment 1 is in view');
     await imageLoaded(page, '#view3d');  // no click: the linked views start at the rectum end
     assert.match(await page.locator('#where').innerText(), /segment 1/);
-    await page.screenshot({ path: path.join(output, '10-collapsed-segment-1.png') });
+    await eventually(async () => await drawnFraction(page) > 0.5, 'the rows fill the view');
+    // Both segments are laid out, each starting a row of its own.
+    for (const segment of [1, 2])
+      assert.ok(await page.locator(`#flat-view .cut-line[data-segment="${segment}"]`).count() >= 2,
+                `segment ${segment} is laid out`);
+    await page.screenshot({ path: path.join(output, '10-collapsed-rows.png') });
   });
 
   it('places a finding in the second segment and finds it again from the list', async () => {
-    await page.locator('#segments button[data-segment="2"]').click();
-    await eventually(async () => /\bon\b/.test(await page.locator('#segments button[data-segment="2"]')
-      .getAttribute('class')), 'segment 2 is shown');
+    const second = page.locator('#segments button[data-segment="2"]');
+    await second.click();
+    await eventually(async () => /\bon\b/.test(await second.getAttribute('class')), 'segment 2 is shown');
+    const firstRow = await page.locator('#flat-view .cut-line[data-segment="2"]').first()
+      .getAttribute('data-row');
+    await page.waitForTimeout(1500);  // the view has panned to segment 2
+    const at = await rowCentre(page, { segment: 2, row: firstRow });
     await page.locator('#label').fill('polyp in segment 2');
     await page.locator('[data-tool="mark"]').click();
-    const box = await page.locator('#flat-view').boundingBox();
-    await page.mouse.click(box.x + box.width / 2, box.y + box.height / 2);
+    await page.mouse.click(at.x, at.y);
     await eventually(async () => (await api(base, `/api/v1/studies/${studyId}/annotations`))
       .body.annotations.length === 1, 'the finding was stored');
     const [finding] = (await api(base, `/api/v1/studies/${studyId}/annotations`)).body.annotations;
     assert.equal(finding.segment, 2);
+    const marker = page.locator(`#flat-view .finding[data-key="finding-${finding.id}"]`).first();
+    const inView = async () => {
+      const [box, flat] = [await marker.boundingBox(), await page.locator('#flat-view').boundingBox()];
+      return box && box.x >= flat.x && box.x <= flat.x + flat.width && box.y >= flat.y &&
+             box.y <= flat.y + flat.height;
+    };
+    await eventually(inView, 'the finding is marked where it was clicked');
     await page.locator('#segments button[data-segment="1"]').click();
-    await eventually(async () => /\bon\b/.test(await page.locator('#segments button[data-segment="1"]')
-      .getAttribute('class')), 'segment 1 is shown');
-    assert.equal(await page.locator('#flat-view .finding').count(), 0, 'not marked on segment 1');
+    await eventually(async () => !(await inView()), 'segment 1 brought into view');
     await page.locator(`#findings li[data-id="${finding.id}"]`).click();
-    await eventually(async () => /\bon\b/.test(await page.locator('#segments button[data-segment="2"]')
-      .getAttribute('class')), 'selecting the finding opened segment 2');
-    await eventually(async () => await page.locator('#flat-view .finding').count() >= 1,
-                     'the finding is marked on segment 2');
+    await eventually(inView, 'selecting the finding brought it into view');
+    await eventually(async () => /\bon\b/.test(await second.getAttribute('class')),
+                     'the segment bar shows segment 2 in view');
     assert.match(await page.locator(`#findings li[data-id="${finding.id}"]`).innerText(), /segment 2/);
     await page.screenshot({ path: path.join(output, '11-collapsed-finding-in-segment-2.png') });
   });

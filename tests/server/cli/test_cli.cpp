@@ -176,6 +176,28 @@ TEST(Cli, RenderWritesTheFlattenedImageAndRegionsOfIt) {
   EXPECT_TRUE(fs::exists(dir / "part.jpg"));
 }
 
+// A collapsed colon is two segments: render writes both (the wall of the second is 80 % of the
+// colon), each named after its segment; --segment picks one; a region needs a segment.
+TEST(Cli, RenderWritesEverySegmentOfACollapsedColon) {
+  TempDir dir;
+  const fs::path study = testing::small_study_dir(1, 4, true);
+  const auto both = run_colonflat("render '" + study.string() + "' --out '" +
+                                  (dir / "flat.png").string() + "' --width 32 --backend cpu");
+  ASSERT_EQ(both.exit_code, 0) << both.output;
+  EXPECT_FALSE(fs::exists(dir / "flat.png"));
+  for (const char* name : {"flat-segment-1.png", "flat-segment-2.png"}) {
+    EXPECT_TRUE(fs::exists(dir / name)) << name << "\n" << both.output;
+    EXPECT_NE(both.output.find((dir / name).string()), std::string::npos) << both.output;
+  }
+  const auto one = run_colonflat("render '" + study.string() + "' --segment 2 --out '" +
+                                 (dir / "two.png").string() + "' --width 32 --backend cpu");
+  ASSERT_EQ(one.exit_code, 0) << one.output;
+  EXPECT_TRUE(fs::exists(dir / "two.png"));
+  expect_failure(run_colonflat("render '" + study.string() + "' --out '" +
+                               (dir / "r.png").string() + "' --region 0,0,10,10"),
+                 2, "give --segment");
+}
+
 TEST(Cli, RenderRefusesBadRequestsSayingWhy) {
   TempDir dir;
   const fs::path study = testing::small_study_dir();

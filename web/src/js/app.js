@@ -21,13 +21,35 @@ function clearError() {
 
 const flat = new FlatView(document.getElementById('flat-view'), document.getElementById('ruler'),
                           document.getElementById('scale'));
-const views = new LinkedViews(flat, (u, v) => flat.mark('cursor', u, v, 'marker'), showError);
-const findings = new Findings(flat, (item) => inspect(item), showError);
-findings.onSegment = () => showSegments();
+const views = new LinkedViews(flat, (point) => flat.mark('cursor', point, 'marker'), showError);
+const findings = new Findings(flat, (point) => inspect(point), showError);
+flat.onViewChange = (segment) => highlightSegment(segment);
 
-function inspect({ u, v }) {
-  flat.mark('cursor', u, v, 'marker');
-  views.show(u, v);
+// A colon point { segment, u, v }: the cursor there and the linked views of it.
+function inspect(point) {
+  flat.mark('cursor', point, 'marker');
+  views.show(point);
+}
+
+// The rectum end of a segment, half way round.
+function startOf(segment) {
+  const { width_mm: width, height_mm: height } = flat.frame(segment).ruler;
+  return { segment, u: width / 2, v: Math.min(10, height / 2) };
+}
+
+// The reader's layout: stacked rows or one strip (kept in this browser); until chosen, the
+// screen's shape chooses.
+const LAYOUT_KEY = 'colonflat.layout';
+
+function setArrangement(kind, remember) {
+  if (remember) localStorage.setItem(LAYOUT_KEY, kind);
+  flat.setArrangement(kind);
+  showArrangement();
+}
+
+function showArrangement() {
+  document.querySelectorAll('[data-layout]').forEach((b) =>
+    b.classList.toggle('on', b.dataset.layout === flat.arrangement));
 }
 
 function setTool(name) {
@@ -35,15 +57,15 @@ function setTool(name) {
   document.querySelectorAll('[data-tool]').forEach((b) => b.classList.toggle('on', b.dataset.tool === name));
 }
 
-flat.onClick = async (uv, event) => {
+flat.onClick = async (point) => {
   clearError();
   if (tool === 'mark') {
-    await findings.mark(uv);
-    inspect(uv);
+    await findings.mark(point);
+    inspect(point);
   } else if (tool === 'measure') {
-    if (await findings.measure(uv)) setTool('inspect');
+    if (await findings.measure(point)) setTool('inspect');
   } else {
-    inspect(uv);
+    inspect(point);
   }
 };
 
@@ -58,24 +80,25 @@ async function openStudy(id) {
       [input.series_description || input.study_description || study.input_name,
        study.colon_length_mm ? `colon ${(study.colon_length_mm / 10).toFixed(0)} cm` : '']
         .filter(Boolean).join(' · ');
-    flat.layout = study.layout || null;
-    const first = flat.layout ? flat.layout.segments.find((s) => s.flattened) : null;
-    await flat.open(id, document.getElementById('mode').value, first ? first.id : 1);
+    flat.arrangement = localStorage.getItem(LAYOUT_KEY);
+    await flat.open(id, study.layout || null, document.getElementById('mode').value);
+    showArrangement();
     showSegments();
     await findings.load(id);
     // The linked views start at the rectum end, not empty.
-    inspect({ u: flat.ruler.width_mm / 2, v: Math.min(10, flat.ruler.height_mm / 2) });
+    inspect(startOf([...flat.frames.keys()][0]));
   } catch (e) {
     showError(e);
   }
 }
 
 // The segment bar: every segment in order (a button for each flattened one, its stretch of the
-// colon in cm) and every gap between them with its length — what no image shows, said so.
+// colon in cm, that brings its start into view) and every gap between them with its length —
+// what no image shows, said so.
 function showSegments() {
   const bar = document.getElementById('segments');
   bar.replaceChildren();
-  const layout = flat.layout;
+  const layout = flat.colon;
   if (!layout) return;
   const cm = (mm) => (mm / 10).toFixed(0);
   layout.segments.forEach((segment, k) => {
@@ -91,20 +114,22 @@ function showSegments() {
     button.textContent = `Segment ${segment.id} · ${cm(segment.start_mm)}–${cm(segment.end_mm)} cm`;
     button.disabled = !segment.flattened;
     if (!segment.flattened) button.title = 'not flattened: review in 2D';
-    button.classList.toggle('on', segment.id === flat.segment);
-    button.addEventListener('click', async () => {
+    button.addEventListener('click', () => {
       clearError();
-      try {
-        await flat.open(flat.studyId, undefined, segment.id);
-        showSegments();
-        findings.render();
-        inspect({ u: flat.ruler.width_mm / 2, v: Math.min(10, flat.ruler.height_mm / 2) });
-      } catch (e) {
-        showError(e);
-      }
+      const start = startOf(segment.id);
+      flat.goTo({ ...start, v: Math.min(150, flat.frame(segment.id).ruler.height_mm / 2) }, 320);
+      highlightSegment(segment.id);
+      inspect(start);
     });
     bar.append(button);
   });
+  highlightSegment(flat.centre()?.point.segment);
+}
+
+// Marks the segment in view on the segment bar.
+function highlightSegment(id) {
+  document.querySelectorAll('#segments button').forEach((b) =>
+    b.classList.toggle('on', Number(b.dataset.segment) === id));
 }
 
 function openList() {
@@ -130,8 +155,8 @@ function onKey(event) {
     ArrowLeft: () => (event.shiftKey ? views.move('left') : flat.panBy(-0.2)),
     ArrowUp: () => flat.panBy(0, -0.2),
     ArrowDown: () => flat.panBy(0, 0.2),
-    PageDown: () => flat.panBy(0.9),
-    PageUp: () => flat.panBy(-0.9),
+    PageDown: () => flat.page(1),
+    PageUp: () => flat.page(-1),
     '+': () => flat.zoomBy(1.5),
     '=': () => flat.zoomBy(1.5),
     '-': () => flat.zoomBy(1 / 1.5),
@@ -143,6 +168,7 @@ function onKey(event) {
     i: () => setTool('inspect'),
     m: () => setTool('mark'),
     s: () => setTool('measure'),
+    l: () => setArrangement(flat.arrangement === 'rows' ? 'strip' : 'rows', true),
     Escape: () => setTool('inspect'),
   };
   const action = keys[event.key];
@@ -158,6 +184,8 @@ tokenInput.addEventListener('change', () => {
   route();
 });
 document.querySelectorAll('[data-tool]').forEach((b) => b.addEventListener('click', () => setTool(b.dataset.tool)));
+document.querySelectorAll('[data-layout]').forEach((b) =>
+  b.addEventListener('click', () => setArrangement(b.dataset.layout, true)));
 document.getElementById('mode').addEventListener('change', (e) => flat.setMode(e.target.value));
 document.getElementById('zoom-in').addEventListener('click', () => flat.zoomBy(1.5));
 document.getElementById('zoom-out').addEventListener('click', () => flat.zoomBy(1 / 1.5));

@@ -11,7 +11,6 @@ export class Findings {
     this.items = [];
     this.current = -1;
     this.pending = null;  // the first point of a measurement
-    this.onSegment = () => {};  // told when selecting a finding opened another segment
     this.list = document.getElementById('findings');
     document.getElementById('export').addEventListener('click', () => this.exportJson());
   }
@@ -35,29 +34,35 @@ export class Findings {
     return document.getElementById('label').value.trim() || 'finding';
   }
 
-  async mark(uv) {
-    await this.add({ u: uv.u, v: uv.v, label: this.label() });
+  // A finding at a colon point { segment, u, v }.
+  async mark(point) {
+    await this.add({ segment: point.segment, u: point.u, v: point.v, label: this.label() });
   }
 
-  // First click: the start; second: the finding at the start with its size to the end.
-  async measure(uv) {
+  // First click: the start; second: the finding at the start with its size to the end, both
+  // points on one segment (the size is measured between two wall points of one flattening).
+  async measure(point) {
     if (!this.pending) {
-      this.pending = uv;
-      this.flat.mark('measure-start', uv.u, uv.v, 'measure-start');
+      this.pending = point;
+      this.flat.mark('measure-start', point, 'measure-start');
       return false;
     }
     const from = this.pending;
     this.pending = null;
     this.flat.unmark('measure-start');
-    await this.add({ u: from.u, v: from.v, label: this.label(),
-                     size: { from: { u: from.u, v: from.v }, to: { u: uv.u, v: uv.v } } });
+    if (from.segment !== point.segment) {
+      this.onError(new Error(`a size is measured within one segment: the first point lies in ` +
+                             `segment ${from.segment}, the second in segment ${point.segment}`));
+      return true;
+    }
+    await this.add({ segment: from.segment, u: from.u, v: from.v, label: this.label(),
+                     size: { from: { u: from.u, v: from.v }, to: { u: point.u, v: point.v } } });
     return true;
   }
 
   async add(body) {
     try {
-      const created = await sendJson('POST', studyPath(this.studyId, '/annotations'),
-                                     { ...body, segment: this.flat.segment });
+      const created = await sendJson('POST', studyPath(this.studyId, '/annotations'), body);
       this.items.push(created);
       this.current = this.items.length - 1;
       this.render();
@@ -87,17 +92,13 @@ export class Findings {
     this.select(this.items.indexOf(next));
   }
 
-  // Shows a finding, opening its segment first when another one is shown.
-  async select(index) {
+  // Shows a finding: centred in view, its linked views opened.
+  select(index) {
     this.current = index;
     const item = this.items[index];
-    if (segmentOf(item) !== this.flat.segment) {
-      await this.flat.open(this.studyId, undefined, segmentOf(item));
-      this.onSegment(segmentOf(item));
-    }
     this.render();
-    this.flat.goTo(item.u, item.v, 80);
-    this.onSelect(item);
+    this.flat.goTo(pointOf(item), 80);
+    this.onSelect(pointOf(item));
   }
 
   // Along the whole colon, from the rectum end.
@@ -128,11 +129,8 @@ export class Findings {
       });
       li.append(remove);
       this.list.append(li);
-      // The image shows one segment: only its findings are marked on it.
-      if (segmentOf(item) === this.flat.segment)
-        this.flat.mark(`finding-${item.id}`, item.u, item.v,
-                       index === this.current ? 'finding current' : 'finding');
-      else this.flat.unmark(`finding-${item.id}`);
+      this.flat.mark(`finding-${item.id}`, pointOf(item),
+                     index === this.current ? 'finding current' : 'finding');
     }
   }
 
@@ -151,6 +149,10 @@ export class Findings {
 // A finding's segment (findings from before segments were stored lie on the first).
 function segmentOf(item) {
   return item.segment ?? 1;
+}
+
+function pointOf(item) {
+  return { segment: segmentOf(item), u: item.u, v: item.v };
 }
 
 // A finding's place along the whole colon, mm from the rectum end.

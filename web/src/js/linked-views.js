@@ -1,4 +1,4 @@
-// The views linked to one wall point (u, v): the endoluminal 3D view looking at it, the three MPR
+// The views linked to one wall point { segment, u, v }: the endoluminal 3D view looking at it, the three MPR
 // planes through it, the outside overview. All images come from the server. The 3D view can
 // move along and around the colon; every move moves the marker on the flattened image too.
 import { getJson, imageUrl, studyPath } from './api.js';
@@ -30,21 +30,23 @@ export class LinkedViews {
   // Steps the 3D view's target: 'forward'/'back' along the colon, 'left'/'right' around it.
   move(direction) {
     if (!this.point) return;
-    const scale = this.flat.wallScaleAt(this.point.v);  // wall mm per rectangle mm
-    let { u, v } = this.point;
-    const width = this.flat.ruler.width_mm, height = this.flat.ruler.height_mm;
+    const scale = this.flat.wallScaleAt(this.point);  // wall mm per rectangle mm
+    let { segment, u, v } = this.point;
+    const { width_mm: width, height_mm: height } = this.flat.frame(segment).ruler;
     if (direction === 'forward') v = Math.min(height, v + STEP_ALONG_MM / scale);
     if (direction === 'back') v = Math.max(0, v - STEP_ALONG_MM / scale);
     if (direction === 'left') u = (u - STEP_AROUND_MM / scale + width) % width;
     if (direction === 'right') u = (u + STEP_AROUND_MM / scale) % width;
-    this.show(u, v);
-    this.onMoved(u, v);
+    const point = { segment, u, v };
+    this.show(point);
+    this.onMoved(point);
   }
 
-  async show(u, v) {
+  // Shows the views of a colon point { segment, u, v }.
+  async show(point) {
     const generation = ++this.generation;
-    this.point = { u, v };
-    const query = this.flat.pointQuery(u, v);
+    this.point = { ...point };
+    const query = this.flat.pointQuery(point);
     try {
       const wall = await getJson(studyPath(this.flat.studyId, `/map${query}`));
       if (generation !== this.generation) return;
@@ -62,8 +64,7 @@ export class LinkedViews {
   }
 
   showMprs(generation) {
-    const { u, v } = this.point;
-    const query = `${this.flat.pointQuery(u, v)}&size=256&window=${this.window}`;
+    const query = `${this.flat.pointQuery(this.point)}&size=256&window=${this.window}`;
     return Promise.all(['axial', 'coronal', 'sagittal'].map((plane) =>
       this.setImage(`mpr-${plane}`, `/mpr${query}&plane=${plane}`, generation)));
   }
