@@ -232,6 +232,18 @@ describe('the reading-room viewer', { timeout: 900000 }, () => {
     await eventually(async () => await drawnFraction(page) > 0.03, 'the strip was drawn');
     const stripFill = await drawnFraction(page);
     assert.ok(rowsFill > 2.5 * stripFill, `rows fill ${rowsFill}, the strip ${stripFill}`);
+    // A click on the strip still names its wall point and moves the cursor there.
+    const maps = [];
+    const onRequest = (r) => { if (r.url().includes('/map?')) maps.push(new URL(r.url()).searchParams); };
+    page.on('request', onRequest);
+    const centre = await rowCentre(page);
+    await page.mouse.click(centre.x, centre.y);
+    await eventually(() => maps.length > 0, 'the click on the strip asked for its wall point');
+    page.off('request', onRequest);
+    assert.equal(maps[0].get('segment'), '1');
+    const marker = await page.locator('.marker').first().boundingBox();
+    assert.ok(Math.hypot(marker.x + marker.width / 2 - centre.x, marker.y + marker.height / 2 - centre.y) < 3,
+              `the cursor is where the strip was clicked: ${JSON.stringify({ marker, centre })}`);
     await shot('02a-flattened-colon-strip-1280');
     await page.locator('[data-layout="rows"]').click();
     await eventually(async () => await cuts.count() >= 8, 'the rows again');
