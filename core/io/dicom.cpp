@@ -635,6 +635,7 @@ StudyMetadata read_metadata(DcmDataset& ds) {
   m.modality = attrs.text(DCM_Modality);
   m.study_description = attrs.text(DCM_StudyDescription);
   m.series_description = attrs.text(DCM_SeriesDescription);
+  m.patient_position = attrs.text(DCM_PatientPosition);
   return m;
 }
 
@@ -814,7 +815,7 @@ void put_series(DcmItem& ds, const SeriesAttributes& s) {
   put(ds, DCM_SeriesNumber, "1");
   put(ds, DCM_AcquisitionNumber, "1");
   put(ds, DCM_Manufacturer, "colonflat");
-  put(ds, DCM_PatientPosition, "");
+  put(ds, DCM_PatientPosition, s.ids.patient_position);
   put(ds, DCM_PositionReferenceIndicator, "");
   put(ds, DCM_ImageType, "ORIGINAL\\PRIMARY\\AXIAL");
   put(ds, DCM_KVP, "");

@@ -58,6 +58,9 @@ struct StudyMetadata {
   std::string modality = "CT";
   std::string study_description;
   std::string series_description;
+  /// DICOM Patient Position (0018,5100): "HFS", "HFP", "FFS", "FFP", "HFDL", "HFDR", … ("" if
+  /// unknown): which scan of an exam this is.
+  std::string patient_position;
 };
 
 /// A CT volume in Hounsfield units. Voxels are stored i fastest, then j, then k.

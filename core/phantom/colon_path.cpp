@@ -99,11 +99,19 @@ ColonPath::ColonPath(const std::vector<PathControlPoint>& controls, double step_
   propagate_frames(samples_);
 
   for (const auto& cp : controls) {
-    if (cp.landmark.empty()) continue;
     double best = std::numeric_limits<double>::max(), best_s = 0;
     for (const auto& smp : samples_)
       if (double d = (smp.point - cp.position).squaredNorm(); d < best) best = d, best_s = smp.s;
-    landmarks_.emplace_back(cp.landmark, best_s);
+    control_s_.push_back(best_s);
+    if (!cp.landmark.empty()) landmarks_.emplace_back(cp.landmark, best_s);
+  }
+}
+
+void ColonPath::reframe(const std::function<Eigen::Vector3d(const PathSample&)>& normal) {
+  for (PathSample& smp : samples_) {
+    const Eigen::Vector3d n = normal(smp);
+    smp.normal = (n - n.dot(smp.tangent) * smp.tangent).normalized();
+    smp.binormal = smp.tangent.cross(smp.normal);
   }
 }
 

@@ -2,6 +2,7 @@
 // The phantom colon's central path: a smooth C2 curve through anatomical control
 // points, sampled uniformly in arc length with a rotation-minimising frame.
 #include <Eigen/Core>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -39,12 +40,19 @@ class ColonPath {
   [[nodiscard]] PathSample at(double s) const;
   /// Arc length of the path point nearest to each named control point.
   [[nodiscard]] double landmark(const std::string& name) const;
+  /// Arc length of the path point nearest to every control point, in their order.
+  [[nodiscard]] const std::vector<double>& control_arclengths() const { return control_s_; }
+  /// Replaces the frame: each sample's normal becomes `normal(sample)` made orthogonal to its
+  /// tangent (it must not be parallel to it), the binormal tangent × normal. For a path whose
+  /// angle around it must mean the same wall as on another path (the phantom's second scan).
+  void reframe(const std::function<Eigen::Vector3d(const PathSample&)>& normal);
   /// Smallest radius of curvature along the path (mm); the tube must stay thinner than it.
   [[nodiscard]] double min_curvature_radius() const;
 
  private:
   std::vector<PathSample> samples_;
   std::vector<std::pair<std::string, double>> landmarks_;
+  std::vector<double> control_s_;
   double length_ = 0.0;
   double step_ = 1.0;
 };

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <functional>
 #include <numbers>
 #include <random>
 
@@ -14,6 +15,7 @@
 #include "core/io/nifti.hpp"
 #include "core/phantom/anatomy.hpp"
 #include "core/phantom/colon_path.hpp"
+#include "core/phantom/position_change.hpp"
 
 namespace colonflat::phantom {
 namespace fs = std::filesystem;
@@ -44,6 +46,7 @@ struct Polyp {
 struct Strand {
   Vector3d center, direction;
   double radius, half_length, s, wall_to_wall;
+  double angle, offset;  // where it crosses the lumen: direction angle, off-axis distance (mm)
 };
 
 struct Fold {
@@ -52,6 +55,8 @@ struct Fold {
 
 struct Pool {
   double start, end, level_y, hu;
+  double down;  // +1: fluid fills where y > level_y (supine: posterior); −1: y < level_y (prone)
+  [[nodiscard]] bool under(double y) const { return down * (y - level_y) > 0; }
 };
 
 // Splits the phantom's randomness into independent streams so that changing one feature
@@ -97,18 +102,21 @@ class PhantomBuilder {
       : options_(options),
         geometry_(phantom_geometry(options.size)),
         path_(anatomical_colon_controls(), 1.0),
+        down_(options.position == PatientPosition::kSupine ? 1.0 : -1.0),
         anatomy_(static_cast<double>(geometry_.dims[2]) * geometry_.spacing[2]) {
     if (options.strands < 0 || options.strands > 16)
       throw InvalidInputError("phantom: --strands must be between 0 and 16, got " +
                               std::to_string(options.strands));
     if (!(options.noise_hu >= 0 && options.noise_hu <= 200))
       throw InvalidInputError("phantom: noise must be between 0 and 200 HU");
-    place_pools();
+    // The wall is placed on the supine colon; a prone scan then moves the same wall.
+    pools_ = place_pools(1.0);
     if (options.collapsed)
       collapse_s_ = 0.5 * (path_.landmark("rectosigmoid") + path_.landmark("sigmoid_descending"));
     place_strands();
     place_folds();
     place_polyps();
+    if (options.position == PatientPosition::kProne) move_to_prone();
     place_small_bowel_gas();
   }
 
@@ -156,13 +164,17 @@ class PhantomBuilder {
   }
 
   // --- placement ---------------------------------------------------------------------
-  void place_pools();
+  [[nodiscard]] std::vector<Pool> place_pools(double down) const;
   void place_strands();
+  void place_strand(Strand& st) const;
+  void move_to_prone();
   void place_folds();
   void place_polyps();
   void place_small_bowel_gas();
-  void add_polyp(PolypKind kind, double diameter, double s_target, std::mt19937& rng,
-                 bool behind_fold, bool submerged);
+  /// Where on the wall a polyp goes: anywhere between folds, behind a fold, under the supine
+  /// fluid, or on the anterior wall (under the prone fluid where a pool is).
+  enum class Site { kBetweenFolds, kBehindFold, kUnderFluid, kAnterior };
+  void add_polyp(PolypKind kind, double diameter, double s_target, std::mt19937& rng, Site site);
   [[nodiscard]] bool polyp_fits(const Polyp& p) const;
   [[nodiscard]] Polyp make_polyp(PolypKind kind, double radius, double s, double theta) const;
   [[nodiscard]] bool near_strand(double s, double clearance) const {
@@ -189,6 +201,10 @@ class PhantomBuilder {
   PhantomOptions options_;
   VolumeGeometry geometry_;
   ColonPath path_;
+  ColonPath supine_path_ = path_;  // the wall's material frame: where every feature was placed
+  double down_;                    // the scan's gravity along y: +1 supine, −1 prone
+  // The supine arclength of the wall at an arclength of path_ (identity for a supine scan).
+  std::function<double(double)> supine_arclength_ = [](double s) { return s; };
   Anatomy anatomy_;
   std::vector<Fold> folds_;
   std::vector<Polyp> polyps_;
@@ -197,8 +213,9 @@ class PhantomBuilder {
   double collapse_s_ = -1;
 };
 
-void PhantomBuilder::place_pools() {
-  // Supine patient: fluid collects posteriorly (+y) with a horizontal level (constant y).
+// Fluid collects on the dependent side (`down`: +1 posterior, supine; −1 anterior, prone) of
+// three stretches of the colon, each with a horizontal level (constant y).
+std::vector<Pool> PhantomBuilder::place_pools(double down) const {
   struct Spec {
     double from, to, hu;
   };
@@ -207,23 +224,24 @@ void PhantomBuilder::place_pools() {
       {15, path_.landmark("rectosigmoid") - 15, 640},
       {path_.landmark("sigmoid_descending") + 20, path_.landmark("splenic_flexure") - 40, 780},
       {path_.landmark("hepatic_flexure") + 40, L - 20, 870}};
+  std::vector<Pool> pools;
   for (const Spec& spec : specs) {
-    double best_s = spec.from, best_bottom = -1e9;
-    for (double s = spec.from; s <= spec.to; s += 1.0) {
+    // The lowest wall of the stretch, and a level 0.42 radii above it.
+    const auto depth = [&](double s) {
       const PathSample f = path_.at(s);
-      if (double bottom = f.point.y() + f.radius_mm; bottom > best_bottom)
-        best_bottom = bottom, best_s = s;
-    }
-    const double level = best_bottom - 0.42 * path_.at(best_s).radius_mm;
-    auto submerged = [&](double s) {
-      const PathSample f = path_.at(s);
-      return f.point.y() + f.radius_mm > level + 0.5;
+      return down * f.point.y() + f.radius_mm;
     };
+    double best_s = spec.from;
+    for (double s = spec.from; s <= spec.to; s += 1.0)
+      if (depth(s) > depth(best_s)) best_s = s;
+    const double level = down * (depth(best_s) - 0.42 * path_.at(best_s).radius_mm);
+    const auto submerged = [&](double s) { return depth(s) > down * level + 0.5; };
     double start = best_s, end = best_s;
     while (start > 5 && submerged(start - 1)) start -= 1;
     while (end < L - 5 && submerged(end + 1)) end += 1;
-    pools_.push_back({start, end, level, spec.hu});
+    pools.push_back({start, end, level, spec.hu, down});
   }
+  return pools;
 }
 
 void PhantomBuilder::place_strands() {
@@ -237,22 +255,54 @@ void PhantomBuilder::place_strands() {
     bool clear = !near_strand(s, 45) && (collapse_s_ < 0 || std::abs(s - collapse_s_) > 35);
     for (const Pool& p : pools_) clear = clear && (s < p.start - 12 || s > p.end + 12);
     if (!clear) continue;
-    const PathSample f = path_.at(s);
-    const double phi = uangle(rng);
-    const Vector3d dir = radial(f, phi);
-    const double r = f.radius_mm, offset = uoffset(rng) * r;
     Strand st;
-    st.direction = dir;
-    st.center = f.point + offset * f.tangent.cross(dir);
-    st.radius = uradius(rng);
-    st.half_length = std::sqrt((r + kWallMm) * (r + kWallMm) - offset * offset) - 0.5;
-    st.wall_to_wall = 2 * std::sqrt(r * r - offset * offset);
     st.s = s;
+    st.angle = uangle(rng);
+    st.offset = uoffset(rng) * path_.at(s).radius_mm;
+    st.radius = uradius(rng);
+    place_strand(st);
     strands_.push_back(st);
   }
   if (static_cast<int>(strands_.size()) < options_.strands)
     throw InvalidInputError("phantom: cannot place " + std::to_string(options_.strands) +
                             " strands");
+}
+
+// A strand's axis across the lumen at its s, angle and offset on the current path.
+void PhantomBuilder::place_strand(Strand& st) const {
+  const PathSample f = path_.at(st.s);
+  const Vector3d dir = radial(f, st.angle);
+  const double r = f.radius_mm;
+  st.direction = dir;
+  st.center = f.point + st.offset * f.tangent.cross(dir);
+  st.half_length = std::sqrt((r + kWallMm) * (r + kWallMm) - st.offset * st.offset) - 0.5;
+  st.wall_to_wall = 2 * std::sqrt(r * r - st.offset * st.offset);
+}
+
+// The same patient turned prone: the colon's mobile parts move (position_change.hpp) and every
+// feature of the wall goes with its piece of wall; fluid settles on the new dependent side, so
+// what it covers changes.
+void PhantomBuilder::move_to_prone() {
+  const PositionChange change = prone_position_change(options_.seed);
+  ColonPath moved(moved_controls(anatomical_colon_controls(), change), 1.0);
+  const WallCorrespondence wall(supine_path_, moved, change);
+  wall.reframe(moved);
+  path_ = moved;
+  for (Fold& f : folds_) f.s = wall.moved_arclength(f.s);
+  for (Strand& st : strands_) {
+    st.s = wall.moved_arclength(st.s);
+    place_strand(st);
+  }
+  if (collapse_s_ >= 0) collapse_s_ = wall.moved_arclength(collapse_s_);
+  pools_ = place_pools(down_);
+  for (Polyp& p : polyps_) {
+    const bool behind_fold = p.behind_fold;
+    p = make_polyp(p.kind, p.radius, wall.moved_arclength(p.s), p.theta);
+    p.behind_fold = behind_fold;
+    const Pool* pool = pool_at(p.s);
+    p.submerged = pool && pool->under((p.center + down_ * p.radius * Vector3d::UnitY()).y());
+  }
+  supine_arclength_ = [wall](double s) { return wall.supine_arclength(s); };
 }
 
 void PhantomBuilder::place_folds() {
@@ -305,7 +355,8 @@ bool PhantomBuilder::polyp_fits(const Polyp& p) const {
 }
 
 void PhantomBuilder::add_polyp(PolypKind kind, double diameter, double s_target, std::mt19937& rng,
-                               bool behind_fold, bool submerged) {
+                               Site site) {
+  const bool behind_fold = site == Site::kBehindFold, submerged = site == Site::kUnderFluid;
   const double radius = diameter / 2;
   std::uniform_real_distribution<double> uangle(-kPi, kPi);
   for (int attempt = 0; attempt < 400; ++attempt) {
@@ -330,7 +381,9 @@ void PhantomBuilder::add_polyp(PolypKind kind, double diameter, double s_target,
       fold.depth = saved;
       continue;
     }
-    const double theta = submerged ? angle_towards(s0, Vector3d::UnitY()) : uangle(rng);
+    const double theta = submerged                 ? angle_towards(s0, Vector3d::UnitY())
+                         : site == Site::kAnterior ? angle_towards(s0, -Vector3d::UnitY())
+                                                   : uangle(rng);
     double worst = 0;  // keep off folds: the polyp sits on flat wall between them
     for (double ds = -(radius + 3.5); ds <= radius + 3.5; ds += 0.5)
       worst = std::max(worst, fold_depth(s0 + ds, theta));
@@ -360,20 +413,25 @@ void PhantomBuilder::place_polyps() {
   auto deepest = [&](int pool) {  // where the pool is deepest: its centre in s
     return 0.5 * (pools_[pool].start + pools_[pool].end);
   };
+  // The stretch of the ascending colon where the prone scan's fluid pools: the colon is the
+  // same there in both positions, so a polyp on its anterior wall is seen supine and submerged
+  // prone — the reverse of the two under the supine fluid.
+  const std::vector<Pool> prone_pools = place_pools(-1.0);
+  const double prone_pool = 0.5 * (prone_pools[2].start + prone_pools[2].end);
   using K = PolypKind;
-  // kind, diameter (mm), where, behind a fold, under fluid
-  add_polyp(K::kSessile, 6, within(0, rectum, 0.30), rng, false, false);
-  add_polyp(K::kSessile, 5, within(rectum, sigmoid, 0.30), rng, false, false);
-  add_polyp(K::kFlat, 8, within(rectum, sigmoid, 0.75), rng, false, false);
-  add_polyp(K::kPedunculated, 8, within(sigmoid, splenic, 0.75), rng, false, false);
-  add_polyp(K::kSessile, 5, within(sigmoid, splenic, 0.40), rng, true, false);
-  add_polyp(K::kSessile, 4, within(splenic, hepatic, 0.20), rng, false, false);
-  add_polyp(K::kPedunculated, 10, within(splenic, hepatic, 0.45), rng, false, false);
-  add_polyp(K::kSessile, 6, within(splenic, hepatic, 0.70), rng, true, false);
-  add_polyp(K::kFlat, 7, within(hepatic, L, 0.25), rng, false, false);
-  add_polyp(K::kSessile, 12, within(hepatic, L, 0.60), rng, false, false);
-  add_polyp(K::kSessile, 7, deepest(0), rng, false, true);
-  add_polyp(K::kFlat, 9, deepest(2), rng, false, true);
+  using S = Site;
+  add_polyp(K::kSessile, 6, within(0, rectum, 0.30), rng, S::kBetweenFolds);
+  add_polyp(K::kSessile, 5, within(rectum, sigmoid, 0.30), rng, S::kBetweenFolds);
+  add_polyp(K::kFlat, 8, within(rectum, sigmoid, 0.75), rng, S::kBetweenFolds);
+  add_polyp(K::kPedunculated, 8, within(sigmoid, splenic, 0.75), rng, S::kBetweenFolds);
+  add_polyp(K::kSessile, 5, within(sigmoid, splenic, 0.40), rng, S::kBehindFold);
+  add_polyp(K::kSessile, 4, within(splenic, hepatic, 0.20), rng, S::kBetweenFolds);
+  add_polyp(K::kPedunculated, 10, within(splenic, hepatic, 0.45), rng, S::kBetweenFolds);
+  add_polyp(K::kSessile, 6, within(splenic, hepatic, 0.70), rng, S::kBehindFold);
+  add_polyp(K::kFlat, 7, prone_pool, rng, S::kAnterior);
+  add_polyp(K::kSessile, 12, within(hepatic, L, 0.60), rng, S::kBetweenFolds);
+  add_polyp(K::kSessile, 7, deepest(0), rng, S::kUnderFluid);
+  add_polyp(K::kFlat, 9, deepest(2), rng, S::kUnderFluid);
 }
 
 void PhantomBuilder::place_small_bowel_gas() {
@@ -436,7 +494,7 @@ PhantomBuilder::Voxel PhantomBuilder::colon_voxel(const Vector3d& p, size_t near
     }
     if (inside) return {kPolyp, float(tissue_hu(kPolyp))};
   }
-  const Voxel lumen = (pool_at(s) && p.y() > pool_at(s)->level_y)
+  const Voxel lumen = (pool_at(s) && pool_at(s)->under(p.y()))
                           ? Voxel{kTaggedFluid, float(pool_at(s)->hu)}
                           : Voxel{kColonAir, float(tissue_hu(kColonAir))};
   for (const Strand& st : strands_) {
@@ -572,8 +630,9 @@ PhantomTruth PhantomBuilder::truth(const std::vector<uint8_t>& labels) const {
   }
   t.lumen_volume_mm3 = double(lumen) * voxel_mm3;
   t.fluid_volume_mm3 = double(fluid) * voxel_mm3;
+  t.position = to_string(options_.position);
   for (const PathSample& f : path_.samples())
-    t.centerline.push_back({f.point + kLocalToLps, f.radius_mm, f.s});
+    t.centerline.push_back({f.point + kLocalToLps, f.radius_mm, f.s, supine_arclength_(f.s)});
   for (const char* name :
        {"anorectal", "rectal_ampulla", "rectosigmoid", "sigmoid_apex", "sigmoid_descending",
         "descending", "splenic_flexure", "transverse", "hepatic_flexure", "ascending", "cecum"})
@@ -592,9 +651,12 @@ PhantomTruth PhantomBuilder::truth(const std::vector<uint8_t>& labels) const {
   for (const Strand& s : strands_)
     t.strands.push_back({id++, s.center + kLocalToLps, s.direction, s.radius, s.wall_to_wall,
                          2 * kPi * s.radius, s.s});
-  for (const Fold& f : folds_) t.folds.push_back({f.s, deg(f.theta), f.depth});
+  id = 1;
+  for (const Fold& f : folds_)
+    t.folds.push_back({id++, f.s, supine_arclength_(f.s), deg(f.theta), f.depth});
   for (const Pool& p : pools_)
-    t.fluid_pools.push_back({p.start, p.end, p.level_y + kLocalToLps.y(), p.hu});
+    t.fluid_pools.push_back(
+        {p.start, p.end, p.level_y + kLocalToLps.y(), p.hu, p.down > 0 ? "posterior" : "anterior"});
   const Sphere stomach = anatomy_.stomach_gas();
   t.gas_pockets.push_back({"stomach", stomach.center + kLocalToLps, stomach.radius});
   for (const Sphere& g : anatomy_.small_bowel_gas())
@@ -637,11 +699,16 @@ Phantom PhantomBuilder::build(const ProgressFn& progress) {
                                               std::to_string(options_.strands));
   const std::string root =
       "2.25." + std::to_string(h % 9000000000000000000ull + 1000000000000000000ull);
+  // The supine and the prone scan of one seed are two series of one study (one exam), each with
+  // its own frame of reference (the patient moved between them).
+  const bool prone = options_.position == PatientPosition::kProne;
   meta.study_instance_uid = root + ".1";
-  meta.series_instance_uid = root + "." + std::to_string(int(options_.size) + 2);
-  meta.frame_of_reference_uid = root + ".9";
+  meta.series_instance_uid = root + "." + std::to_string(int(options_.size) + (prone ? 4 : 2));
+  meta.frame_of_reference_uid = root + (prone ? ".10" : ".9");
+  meta.patient_position = dicom_patient_position(options_.position);
   meta.study_description = "CT colonography phantom";
-  meta.series_description = "colonflat phantom (" + to_string(options_.size) + ", seed " +
+  meta.series_description = "colonflat phantom (" + to_string(options_.size) + ", " +
+                            to_string(options_.position) + ", seed " +
                             std::to_string(options_.seed) + ")";
 
   Phantom phantom;

@@ -7,6 +7,7 @@
 #include "core/common/progress.hpp"
 #include "core/io/volume.hpp"
 #include "core/phantom/phantom_truth.hpp"
+#include "core/phantom/position_change.hpp"
 
 namespace colonflat::phantom {
 
@@ -25,6 +26,8 @@ struct PhantomOptions {
   int strands = 4;         ///< tissue strands across the lumen, each one handle (0..16)
   bool collapsed = false;  ///< cut a collapsed gap into the sigmoid: two colon segments
   double noise_hu = 20.0;  ///< standard deviation of the added Gaussian noise
+  /// The scan of the patient: supine, or prone (the same colon moved; position_change.hpp).
+  PatientPosition position = PatientPosition::kSupine;
 };
 
 struct Phantom {

@@ -32,11 +32,13 @@ std::string to_string(PolypKind kind) {
 }
 
 json to_json(const PhantomTruth& t) {
-  json centerline_points = json::array(), radii = json::array(), arclengths = json::array();
+  json centerline_points = json::array(), radii = json::array(), arclengths = json::array(),
+       supine_arclengths = json::array();
   for (const auto& c : t.centerline) {
     centerline_points.push_back(point_json(c.point_lps));
     radii.push_back(c.radius_mm);
     arclengths.push_back(c.arclength_mm);
+    supine_arclengths.push_back(c.supine_arclength_mm);
   }
   json landmarks = json::object();
   for (const auto& [name, s] : t.landmarks_mm) landmarks[name] = s;
@@ -68,7 +70,9 @@ json to_json(const PhantomTruth& t) {
                        {"arclength_mm", s.arclength_mm}});
   json folds = json::array();
   for (const auto& f : t.folds)
-    folds.push_back({{"arclength_mm", f.arclength_mm},
+    folds.push_back({{"id", f.id},
+                     {"arclength_mm", f.arclength_mm},
+                     {"supine_arclength_mm", f.supine_arclength_mm},
                      {"angle_deg", f.angle_deg},
                      {"depth_fraction", f.depth_fraction}});
   json pools = json::array();
@@ -76,6 +80,7 @@ json to_json(const PhantomTruth& t) {
     pools.push_back({{"start_mm", p.start_mm},
                      {"end_mm", p.end_mm},
                      {"level_y_lps", p.level_y_lps},
+                     {"dependent_side", p.dependent_side},
                      {"hu", p.hu}});
   json pockets = json::array();
   for (const auto& g : t.gas_pockets)
@@ -83,8 +88,10 @@ json to_json(const PhantomTruth& t) {
         {{"organ", g.organ}, {"center_lps", point_json(g.center_lps)}, {"radius_mm", g.radius_mm}});
   return {
       {"format", "colonflat-phantom-truth/1"},
-      {"frame",
-       "DICOM patient coordinates (LPS), mm; patient supine, gravity towards +y (posterior)"},
+      {"frame", "DICOM patient coordinates (LPS), mm; patient " + t.position +
+                    ", gravity towards " +
+                    (t.position == "prone" ? "-y (anterior)" : "+y (posterior)")},
+      {"position", t.position},
       {"size", t.size},
       {"seed", t.seed},
       {"volume", geometry_json(t.geometry)},
@@ -101,7 +108,8 @@ json to_json(const PhantomTruth& t) {
          {{"spacing_mm", 1.0},
           {"points_lps", centerline_points},
           {"radius_mm", radii},
-          {"arclength_mm", arclengths}}}}},
+          {"arclength_mm", arclengths},
+          {"supine_arclength_mm", supine_arclengths}}}}},
       {"polyps", polyps},
       {"strands", strands},
       {"folds", folds},
@@ -114,6 +122,7 @@ PhantomTruth truth_from_json(const json& j) {
   try {
     PhantomTruth t;
     t.size = j.at("size").get<std::string>();
+    t.position = j.value("position", std::string("supine"));
     t.seed = j.at("seed").get<uint32_t>();
     t.geometry = geometry_from_json(j.at("volume"));
     const json& colon = j.at("colon");
@@ -126,10 +135,12 @@ PhantomTruth truth_from_json(const json& j) {
     for (const auto& s : colon.at("segments"))
       t.segments.push_back({s.at("start_mm"), s.at("end_mm")});
     const json& cl = colon.at("centerline");
+    const json& supine =
+        cl.contains("supine_arclength_mm") ? cl["supine_arclength_mm"] : cl.at("arclength_mm");
     for (size_t i = 0; i < cl.at("points_lps").size(); ++i)
-      t.centerline.push_back({point_from_json(cl["points_lps"][i]),
-                              cl.at("radius_mm").at(i).get<double>(),
-                              cl.at("arclength_mm").at(i).get<double>()});
+      t.centerline.push_back(
+          {point_from_json(cl["points_lps"][i]), cl.at("radius_mm").at(i).get<double>(),
+           cl.at("arclength_mm").at(i).get<double>(), supine.at(i).get<double>()});
     for (const auto& p : j.at("polyps"))
       t.polyps.push_back({p.at("id"), polyp_kind(p.at("kind")), p.at("radius_mm"),
                           point_from_json(p.at("center_lps")), point_from_json(p.at("base_lps")),
@@ -140,9 +151,12 @@ PhantomTruth truth_from_json(const json& j) {
                            point_from_json(s.at("direction_lps")), s.at("radius_mm"),
                            s.at("length_mm"), s.at("circumference_mm"), s.at("arclength_mm")});
     for (const auto& f : j.at("folds"))
-      t.folds.push_back({f.at("arclength_mm"), f.at("angle_deg"), f.at("depth_fraction")});
+      t.folds.push_back({f.value("id", int(t.folds.size()) + 1), f.at("arclength_mm"),
+                         f.value("supine_arclength_mm", f.at("arclength_mm").get<double>()),
+                         f.at("angle_deg"), f.at("depth_fraction")});
     for (const auto& p : j.at("fluid_pools"))
-      t.fluid_pools.push_back({p.at("start_mm"), p.at("end_mm"), p.at("level_y_lps"), p.at("hu")});
+      t.fluid_pools.push_back({p.at("start_mm"), p.at("end_mm"), p.at("level_y_lps"), p.at("hu"),
+                               p.value("dependent_side", std::string("posterior"))});
     for (const auto& g : j.at("gas_pockets"))
       t.gas_pockets.push_back(
           {g.at("organ"), point_from_json(g.at("center_lps")), g.at("radius_mm")});

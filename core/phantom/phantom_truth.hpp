@@ -38,15 +38,19 @@ struct StrandTruth {
 };
 
 struct FoldTruth {
+  int id = 0;  ///< the same fold has the same id in the supine and the prone scan
   double arclength_mm = 0;
-  double angle_deg = 0;       ///< centre of the fold's sector
-  double depth_fraction = 0;  ///< protrusion as a fraction of the local radius
+  double supine_arclength_mm = 0;  ///< where the fold's wall lies on the supine scan's path
+  double angle_deg = 0;            ///< centre of the fold's sector
+  double depth_fraction = 0;       ///< protrusion as a fraction of the local radius
 };
 
 struct FluidPoolTruth {
   double start_mm = 0, end_mm = 0;  ///< arc-length range
-  double level_y_lps = 0;           ///< fluid fills the lumen where y > level (posterior, supine)
+  double level_y_lps = 0;  ///< fluid fills the lumen beyond the level on the dependent side
   double hu = 0;
+  std::string dependent_side = "posterior";  ///< "posterior" (y > level, supine), "anterior"
+                                             ///< (y < level, prone)
 };
 
 struct SegmentTruth {
@@ -58,6 +62,9 @@ struct CenterlineSampleTruth {
   Eigen::Vector3d point_lps;
   double radius_mm = 0;
   double arclength_mm = 0;
+  /// The supine scan's arclength of the wall around this point: the correspondence between the
+  /// two scans of one patient along the colon (equal to arclength_mm on a supine scan).
+  double supine_arclength_mm = 0;
 };
 
 struct GasPocketTruth {
@@ -68,6 +75,7 @@ struct GasPocketTruth {
 
 struct PhantomTruth {
   std::string size;
+  std::string position = "supine";  ///< "supine" or "prone": the scan of the same patient
   uint32_t seed = 0;
   VolumeGeometry geometry;
   double colon_length_mm = 0;

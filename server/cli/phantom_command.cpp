@@ -14,6 +14,7 @@ struct PhantomArgs {
   uint32_t seed = 1;
   int strands = 4;
   bool collapsed = false;
+  std::string position = "supine";
 };
 }  // namespace
 
@@ -31,6 +32,9 @@ Command add_phantom_command(CLI::App& app) {
       ->check(CLI::Range(0, 16));
   cmd->add_flag("--collapsed", args->collapsed,
                 "Collapse a stretch of the sigmoid (two colon segments)");
+  cmd->add_option("--position", args->position,
+                  "supine (default) or prone: the prone scan of the same patient (the same seed "
+                  "moves the same colon; truth.json maps one scan's wall to the other's)");
   return [cmd, args]() -> int {
     if (!*cmd) return -1;
     phantom::PhantomOptions options;
@@ -38,6 +42,7 @@ Command add_phantom_command(CLI::App& app) {
     options.seed = args->seed;
     options.strands = args->strands;
     options.collapsed = args->collapsed;
+    options.position = phantom::parse_patient_position(args->position);
     const auto start = std::chrono::steady_clock::now();
     ProgressBar bar;
     const phantom::Phantom p = phantom::generate_phantom(options, bar.callback());
@@ -46,8 +51,8 @@ Command add_phantom_command(CLI::App& app) {
     const double seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     const auto& t = p.truth;
-    std::cout << "phantom " << args->size << " (seed " << t.seed << ") written to " << args->out
-              << " in " << seconds << " s\n"
+    std::cout << "phantom " << args->size << " " << t.position << " (seed " << t.seed
+              << ") written to " << args->out << " in " << seconds << " s\n"
               << "  grid " << t.geometry.dims[0] << "x" << t.geometry.dims[1] << "x"
               << t.geometry.dims[2] << ", colon " << t.colon_length_mm / 10 << " cm in "
               << t.segments.size() << " segment(s), " << t.polyps.size() << " polyps, "

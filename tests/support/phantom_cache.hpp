@@ -14,18 +14,22 @@
 namespace colonflat::testing {
 
 /// Directory holding ct.nii.gz, labels.nii.gz, dicom/ and truth.json of the small phantom.
-inline std::filesystem::path small_phantom_dir(uint32_t seed = 1, int strands = 4,
-                                               bool collapsed = false) {
+/// `position`: the supine scan, or the prone scan of the same patient.
+inline std::filesystem::path small_phantom_dir(
+    uint32_t seed = 1, int strands = 4, bool collapsed = false,
+    phantom::PatientPosition position = phantom::PatientPosition::kSupine) {
   namespace fs = std::filesystem;
+  const bool prone = position == phantom::PatientPosition::kProne;
   const fs::path dir = fs::path(COLONFLAT_TEST_DATA_DIR) /
                        ("phantom-small-s" + std::to_string(seed) + "-h" + std::to_string(strands) +
-                        (collapsed ? "-collapsed" : ""));
+                        (collapsed ? "-collapsed" : "") + (prone ? "-prone" : ""));
   if (fs::exists(dir / "truth.json")) return dir;
   fs::create_directories(dir.parent_path());
   phantom::PhantomOptions options;
   options.seed = seed;
   options.strands = strands;
   options.collapsed = collapsed;
+  options.position = position;
   const fs::path tmp = temporary_sibling(dir);
   phantom::write_phantom(phantom::generate_phantom(options), tmp);
   std::error_code ec;

@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/common/atomic_file.hpp"
+#include "core/io/dicom.hpp"
 #include "core/io/nifti.hpp"
 #include "core/render/image_encoding.hpp"
 #include "tests/support/phantom_cache.hpp"
@@ -44,6 +45,28 @@ TEST(Cli, PhantomWritesAllArtifacts) {
   // Nothing temporary is left next to the outputs.
   for (const auto& e : fs::directory_iterator(dir / "p"))
     EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos) << e.path();
+}
+
+// The prone scan of the same patient: another series of the same study, its DICOM saying so.
+TEST(Cli, PhantomWritesTheProneScanOfTheSamePatient) {
+  TempDir dir;
+  for (const char* position : {"supine", "prone"}) {
+    const auto r = run_colonflat("phantom --out '" + (dir / position).string() + "' --position " +
+                                 position);
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    EXPECT_NE(r.output.find(position), std::string::npos) << r.output;
+  }
+  const auto meta = [&](const char* position) {
+    return read_dicom_series(dir / position / "dicom").metadata();
+  };
+  EXPECT_EQ(meta("supine").patient_position, "HFS");
+  EXPECT_EQ(meta("prone").patient_position, "HFP");
+  EXPECT_EQ(meta("supine").study_instance_uid, meta("prone").study_instance_uid);
+  EXPECT_NE(meta("supine").series_instance_uid, meta("prone").series_instance_uid);
+  std::ifstream truth(dir / "prone" / "truth.json");
+  EXPECT_EQ(nlohmann::json::parse(truth)["position"], "prone");
+  expect_failure(run_colonflat("phantom --out '" + (dir / "x").string() + "' --position left"), 2,
+                 "position");
 }
 
 TEST(Cli, PhantomRejectsBadOptions) {
