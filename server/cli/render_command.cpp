@@ -47,8 +47,10 @@ std::vector<const StudySegmentView*> segments_to_render(const RenderArgs& a,
                                                         const StudyView& study) {
   if (a.segment > 0) return {&study.segment(a.segment)};
   if (!a.region.empty() && study.segments.size() > 1)
-    throw InvalidInputError("--region is a part of one segment's rectangle: give --segment (this "
-                            "study has " + std::to_string(study.segments.size()) + " segments)");
+    throw InvalidInputError(
+        "--region is a part of one segment's rectangle: give --segment (this "
+        "study has " +
+        std::to_string(study.segments.size()) + " segments)");
   std::vector<const StudySegmentView*> all;
   for (const StudySegmentView& s : study.segments) all.push_back(&s);
   return all;
