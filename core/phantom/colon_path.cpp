@@ -140,6 +140,57 @@ double ColonPath::min_curvature_radius() const {
   return best;
 }
 
+namespace {
+
+// The share of the path's height span below a flexure's apex that still counts as the bend, and
+// the share of the length that is the cecum (the rules colon_anatomy applies to a study).
+constexpr double kFlexureDropOfHeight = 0.10;
+constexpr double kCecumOfLength = 0.05;
+
+// The flexure around the highest sample between two landmarks: [first, last] arc length.
+std::pair<double, double> flexure_between(const ColonPath& path, const std::string& after,
+                                          const std::string& before) {
+  const std::vector<PathSample>& samples = path.samples();
+  double z_min = samples.front().point.z(), z_max = z_min;
+  for (const PathSample& p : samples) {
+    z_min = std::min(z_min, p.point.z());
+    z_max = std::max(z_max, p.point.z());
+  }
+  const double from = path.landmark(after), to = path.landmark(before);
+  size_t apex = std::min(samples.size() - 1, size_t(std::lround(from / path.step())));
+  for (size_t i = apex; i < samples.size() && samples[i].s <= to; ++i)
+    if (samples[i].point.z() > samples[apex].point.z()) apex = i;
+  const double floor = samples[apex].point.z() - kFlexureDropOfHeight * (z_max - z_min);
+  size_t first = apex, last = apex;
+  while (first > 0 && samples[first - 1].point.z() >= floor) --first;
+  while (last + 1 < samples.size() && samples[last + 1].point.z() >= floor) ++last;
+  return {samples[first].s, samples[last].s};
+}
+
+}  // namespace
+
+std::vector<PathRegion> anatomical_regions(const ColonPath& path) {
+  const auto [splenic_first, splenic_last] = flexure_between(path, "descending", "transverse");
+  const auto [hepatic_first, hepatic_last] = flexure_between(path, "transverse", "ascending");
+  const double cecum = (1 - kCecumOfLength) * path.length();
+  const std::string bend = "10 % of the height below the flexure's apex";
+  std::vector<PathRegion> regions = {
+      {"rectum", 0, path.landmark("rectosigmoid"), "anal end", "landmark rectosigmoid"},
+      {"sigmoid", path.landmark("rectosigmoid"), path.landmark("sigmoid_descending"),
+       "landmark rectosigmoid", "landmark sigmoid_descending"},
+      {"descending", path.landmark("sigmoid_descending"), splenic_first,
+       "landmark sigmoid_descending", "splenic flexure"},
+      {"splenic_flexure", splenic_first, splenic_last, bend, bend},
+      {"transverse", splenic_last, hepatic_first, "splenic flexure", "hepatic flexure"},
+      {"hepatic_flexure", hepatic_first, hepatic_last, bend, bend},
+      {"ascending", hepatic_last, cecum, "hepatic flexure", "cecum"},
+      {"cecum", cecum, path.length(), "the last 5 % of the length", "cecal end"}};
+  for (const PathRegion& r : regions)
+    if (!(r.end_mm > r.start_mm))
+      throw InvalidInputError("ColonPath: the " + r.name + " gets no length");
+  return regions;
+}
+
 std::vector<PathControlPoint> anatomical_colon_controls() {
   // Phantom-local mm: x towards the patient's left, y posterior, z superior; z = 0 is the
   // bottom of the scanned range, the body is centred on x = y = 0.

@@ -49,6 +49,28 @@ class ColonPath {
   double step_ = 1.0;
 };
 
+/// One anatomical region of the path: its arc-length interval and what bounds it.
+struct PathRegion {
+  std::string name;  ///< as colon_anatomy names them: rectum, sigmoid, …, cecum
+  double start_mm = 0, end_mm = 0;
+  std::string from, to;  ///< what bounds it at each end (a landmark or a stated rule)
+};
+
+/// The true anatomical regions of `path` (built on anatomical_colon_controls()), anal end first,
+/// contiguous over [0, length]:
+///   rectum      anal end → landmark rectosigmoid
+///   sigmoid     rectosigmoid → sigmoid_descending
+///   descending  sigmoid_descending → the splenic flexure's start
+///   splenic_flexure, hepatic_flexure: the landmarks name one control point of each bend, not
+///               its extent; the flexure is the unbroken stretch around the path's highest point
+///               between landmarks descending and transverse (transverse and ascending) that
+///               lies within 10 % of the path's height span below that point
+///   transverse  between the flexures
+///   ascending   the hepatic flexure's end → the cecum
+///   cecum       the last 5 % of the length (the phantom has no ileocecal valve to bound it)
+/// Throws InvalidInputError if a landmark is missing or the regions do not follow each other.
+std::vector<PathRegion> anatomical_regions(const ColonPath& path);
+
 /// The anatomical path of the phantom colon (rectum → sigmoid → descending → splenic flexure →
 /// transverse → hepatic flexure → ascending → cecum) in phantom-local mm.
 std::vector<PathControlPoint> anatomical_colon_controls();

@@ -578,6 +578,7 @@ PhantomTruth PhantomBuilder::truth(const std::vector<uint8_t>& labels) const {
        {"anorectal", "rectal_ampulla", "rectosigmoid", "sigmoid_apex", "sigmoid_descending",
         "descending", "splenic_flexure", "transverse", "hepatic_flexure", "ascending", "cecum"})
     t.landmarks_mm.emplace_back(name, path_.landmark(name));
+  t.anatomy = anatomical_regions(path_);
   if (collapse_s_ < 0) {
     t.segments.push_back({0, path_.length()});
   } else {

@@ -31,6 +31,17 @@ std::string to_string(PolypKind kind) {
   return "unknown";
 }
 
+json anatomy_json(const std::vector<PathRegion>& regions) {
+  json out = json::array();
+  for (const PathRegion& r : regions)
+    out.push_back({{"name", r.name},
+                   {"start_mm", r.start_mm},
+                   {"end_mm", r.end_mm},
+                   {"from", r.from},
+                   {"to", r.to}});
+  return out;
+}
+
 json to_json(const PhantomTruth& t) {
   json centerline_points = json::array(), radii = json::array(), arclengths = json::array();
   for (const auto& c : t.centerline) {
@@ -97,6 +108,7 @@ json to_json(const PhantomTruth& t) {
         {"cecum_end_lps", point_json(t.centerline.back().point_lps)},
         {"landmarks_mm", landmarks},
         {"segments", segments},
+        {"anatomy", anatomy_json(t.anatomy)},
         {"centerline",
          {{"spacing_mm", 1.0},
           {"points_lps", centerline_points},
@@ -125,6 +137,9 @@ PhantomTruth truth_from_json(const json& j) {
       t.landmarks_mm.emplace_back(name, s.get<double>());
     for (const auto& s : colon.at("segments"))
       t.segments.push_back({s.at("start_mm"), s.at("end_mm")});
+    for (const auto& r : colon.at("anatomy"))
+      t.anatomy.push_back(
+          {r.at("name"), r.at("start_mm"), r.at("end_mm"), r.at("from"), r.at("to")});
     const json& cl = colon.at("centerline");
     for (size_t i = 0; i < cl.at("points_lps").size(); ++i)
       t.centerline.push_back({point_from_json(cl["points_lps"][i]),

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "core/io/volume.hpp"
+#include "core/phantom/colon_path.hpp"
 
 namespace colonflat::phantom {
 
@@ -77,6 +78,7 @@ struct PhantomTruth {
   std::vector<CenterlineSampleTruth> centerline;  ///< rectum → cecum, every 1 mm
   std::vector<std::pair<std::string, double>> landmarks_mm;
   std::vector<SegmentTruth> segments;
+  std::vector<PathRegion> anatomy;  ///< anatomical_regions of the path, anal end first
   std::vector<PolypTruth> polyps;
   std::vector<StrandTruth> strands;
   std::vector<FoldTruth> folds;
@@ -85,6 +87,8 @@ struct PhantomTruth {
 };
 
 nlohmann::json to_json(const PhantomTruth& truth);
+/// truth.json's colon.anatomy: [{name, start_mm, end_mm, from, to}, ...].
+nlohmann::json anatomy_json(const std::vector<PathRegion>& regions);
 /// Parses truth.json. Throws InvalidInputError on a malformed document.
 PhantomTruth truth_from_json(const nlohmann::json& json);
 PhantomTruth read_truth(const std::filesystem::path& path);

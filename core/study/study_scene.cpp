@@ -68,7 +68,26 @@ ColonLayout layout_of(const StudyDocument& document, const std::vector<Centerlin
   return colon_layout(centerlines, ids, flattened);
 }
 
+// The anatomy, or why the geometry allows none: the study opens either way.
+ColonAnatomy anatomy_or_undecided(const std::vector<Centerline>& centerlines,
+                                  const ColonLayout& layout) {
+  try {
+    return colon_anatomy(centerlines, layout);
+  } catch (const AnatomyUndecidedError& e) {
+    ColonAnatomy undecided;
+    undecided.undecided = e.what();
+    return undecided;
+  }
+}
+
 }  // namespace
+
+StudyColon read_study_colon(const fs::path& dir, const StudyDocument& document) {
+  const std::vector<Centerline> all = segment_centerlines(dir, document);
+  StudyColon colon{layout_of(document, all), {}};
+  colon.anatomy = anatomy_or_undecided(all, colon.layout);
+  return colon;
+}
 
 ColonLayout read_colon_layout(const fs::path& dir, const StudyDocument& document) {
   return layout_of(document, segment_centerlines(dir, document));
@@ -117,6 +136,7 @@ StudyView open_study(const fs::path& dir) {
   view.ct = std::make_shared<const Volume>(read_nifti(dir / "cleansed.nii"));
   const std::vector<Centerline> all = segment_centerlines(dir, view.document);
   view.layout = layout_of(view.document, all);
+  view.anatomy = anatomy_or_undecided(all, view.layout);
   for (size_t k = 0; k < view.document.segments.size(); ++k) {
     const StudySegmentRecord& s = view.document.segments[k];
     if (!s.flattened()) continue;

@@ -10,6 +10,7 @@
 #include "core/centerline/centerline.hpp"
 #include "core/render/render_scene.hpp"
 #include "core/render/wall_locator.hpp"
+#include "core/study/colon_anatomy.hpp"
 #include "core/study/colon_layout.hpp"
 #include "core/study/flat_mesh_file.hpp"
 #include "core/study/study_document.hpp"
@@ -29,6 +30,9 @@ struct StudyView {
   std::shared_ptr<const Volume> ct;        ///< cleansed.nii, shared by the segments' scenes
   std::vector<StudySegmentView> segments;  ///< the flattened ones, rectum → cecum
   ColonLayout layout;  ///< every segment (flattened or not) and the gaps between them
+  /// The anatomical regions along the layout (colon_anatomy); undecided (no regions, the
+  /// reason said) where the centerlines are not a whole colon in LPS.
+  ColonAnatomy anatomy;
   [[nodiscard]] const StudySegmentView& segment(int id) const;  ///< InvalidInputError if absent
 };
 
@@ -38,13 +42,23 @@ struct StudyView {
 /// InvalidInputError if the directory is not a colonflat study (read_study_document's cases),
 /// has no flattened segment or no CT (a flatten-mesh study cannot be ray cast), or its files
 /// disagree (sizes, the rectangle of study.json and flat-<id>.ply, a centerline for each
-/// flattened segment). The layout places every segment of centerline.json along the colon.
+/// flattened segment). The layout places every segment of centerline.json along the colon; the
+/// anatomy labels it (a study whose colon is not whole opens with the anatomy undecided).
 StudyView open_study(const std::filesystem::path& dir);
 
 /// The layout of the study in `dir` whose study.json is `document` (its segments with
 /// centerline.json's centerlines), without reading the CT or meshes. Throws as open_study does
 /// for centerline.json.
 ColonLayout read_colon_layout(const std::filesystem::path& dir, const StudyDocument& document);
+
+/// The whole colon along its length: where its segments lie and its anatomical regions.
+struct StudyColon {
+  ColonLayout layout;
+  ColonAnatomy anatomy;  ///< as StudyView::anatomy
+};
+
+/// read_colon_layout and the anatomy of the same centerlines, centerline.json read once.
+StudyColon read_study_colon(const std::filesystem::path& dir, const StudyDocument& document);
 
 /// The segment's flat mesh as the renderer takes it (per-vertex "K" and "log_area" overlays).
 render::FlatMesh render_mesh(const FlatMeshFile& file);
