@@ -161,9 +161,11 @@ json OpenStudies::summary(const std::string& id) {
     for (const char* key : {"input", "colon_length_mm", "rectangle", "distortion", "segments",
                             "genus_before", "genus_after", "timings_s", "warnings"})
       if (study.contains(key)) summary[key] = study[key];
-    const ColonLayout layout = read_colon_layout(store_.study_dir(id), document);
-    summary["layout"] = layout_json(id, layout);
-    summary["coverage"] = layout.coverage();
+    const StudyColon colon = read_study_colon(store_.study_dir(id), document);
+    summary["layout"] = layout_json(id, colon.layout);
+    summary["coverage"] = colon.layout.coverage();
+    summary["anatomy"] = to_json(colon.anatomy.regions);
+    summary["anatomy_undecided"] = undecided_json(colon.anatomy);
   } catch (const std::exception&) {
     // Not kept: it may heal. The reason names server paths, so it stays out of the API.
     return {{"error", "study.json unreadable"}};

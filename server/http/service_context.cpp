@@ -8,6 +8,7 @@
 #include "core/study/study_export.hpp"
 #include "server/dicomweb/dicom_json.hpp"
 #include "server/dicomweb/pacs_source.hpp"
+#include "server/http/findings_report.hpp"
 #include "server/http/problem.hpp"
 #include "server/jobs/background_priority.hpp"
 
@@ -36,37 +37,6 @@ OpenStudies::Options open_study_options(const ServiceConfig& c) {
   o.renderer.flat_surface_image = c.flat_surface_image;
   o.max_open = c.max_open_studies;
   return o;
-}
-
-// The report page: one line per finding (label, segment, where along the colon, size, author),
-// then what could not be flattened — the wall no image shows is stated, never dropped.
-std::vector<std::string> findings_lines(const std::vector<AnnotationRecord>& annotations,
-                                        const ColonLayout& layout) {
-  std::vector<std::string> lines = {"colonflat findings: " + std::to_string(annotations.size())};
-  const auto mm = [](const json& v) { return std::to_string(std::lround(v.get<double>())); };
-  for (size_t n = 0; n < annotations.size(); ++n) {
-    const json a = json::parse(annotations[n].body, nullptr, false);
-    if (!a.is_object()) continue;
-    std::string line = std::to_string(n + 1) + ". " + a.value("label", std::string("(no label)"));
-    if (a.contains("segment")) line += ", segment " + a["segment"].dump();
-    if (a.contains("colon_mm")) line += ", " + mm(a["colon_mm"]) + " mm from the rectum end";
-    if (a.contains("u") && a.contains("v"))
-      line += " (flat u " + mm(a["u"]) + ", v " + mm(a["v"]) + " mm)";
-    if (a.contains("size")) line += ", size " + mm(a["size"]["mm"]) + " mm";
-    if (!a.value("author", std::string()).empty()) line += ", by " + a["author"].get<std::string>();
-    lines.push_back(line);
-  }
-  if (annotations.empty()) lines.push_back("No findings were marked.");
-  for (const ColonGap& g : layout.gaps)
-    lines.push_back("Collapsed between segments " + std::to_string(g.after_id) + " and " +
-                    std::to_string(g.before_id) + ": " +
-                    std::to_string(std::lround(g.length_mm())) + " mm not visible, review in 2D");
-  for (const ColonSpan& s : layout.segments)
-    if (!s.flattened)
-      lines.push_back("Segment " + std::to_string(s.id) + " (" +
-                      std::to_string(std::lround(s.end_mm - s.start_mm)) +
-                      " mm) could not be flattened: review in 2D");
-  return lines;
 }
 
 // A failed export's problem document; a shutdown is the service's unavailability, not an error.
@@ -159,7 +129,8 @@ json ServiceContext::run_export_job(const ExportRecord& job, const ProgressFn& p
       return s->segment(segment).renderer->render_flat(r);
     };
     const std::vector<StudyExportFile> files = write_study_export(
-        *s->view, draw, findings_lines(store.annotations(job.study_id), s->view->layout), source,
+        *s->view, draw,
+        findings_lines(store.annotations(job.study_id), s->view->layout, s->view->anatomy), source,
         out, {}, [&](std::string_view stage, double f) { progress(stage, 0.8 * f); });
     progress("send", 0.8);
     std::vector<fs::path> paths;

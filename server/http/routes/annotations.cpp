@@ -1,4 +1,5 @@
 #include "core/common/errors.hpp"
+#include "core/study/colon_anatomy.hpp"
 #include "server/http/routes/request_io.hpp"
 #include "server/http/routes/routes.hpp"
 
@@ -30,12 +31,17 @@ json annotation_body(const OpenStudy& s, const json& in) {
     return *p;
   };
   const render::WallPoint p = wall(in, "the annotation");
+  const double colon_mm = s.view->layout.span(segment.view->id).start_mm + p.camera_s_mm;
   json out = {{"segment", segment.view->id},
               {"u", p.uv.x()},
               {"v", p.uv.y()},
               {"point_lps", {p.position_lps.x(), p.position_lps.y(), p.position_lps.z()}},
               {"arclength_mm", p.camera_s_mm},
-              {"colon_mm", s.view->layout.span(segment.view->id).start_mm + p.camera_s_mm},
+              {"colon_mm", colon_mm},
+              // The centerline begins at the lowest rectal air: the nearest the CT shows to the
+              // anal verge, so the distance along it from there is the distance from the verge.
+              {"from_anal_verge_mm", colon_mm},
+              {"anatomy", region_name_json(s.view->anatomy, colon_mm)},
               {"label", in.value("label", "")},
               {"author", in.value("author", "")}};
   if (!out["label"].is_string() || !out["author"].is_string())

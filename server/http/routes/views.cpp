@@ -1,5 +1,8 @@
+#include <algorithm>
+
 #include "core/common/errors.hpp"
 #include "core/render/flat_tiles.hpp"
+#include "core/study/colon_anatomy.hpp"
 #include "core/study/flat_ruler.hpp"
 #include "core/study/linked_views.hpp"
 #include "server/http/routes/request_io.hpp"
@@ -26,13 +29,46 @@ render::WallPoint point_at_uv(const OpenSegment& segment, const httplib::Request
   return *p;
 }
 
+// The v of the rectangle where the centerline arclength reaches `s`: the bands' arclength does
+// not decrease along v, so the first band reaching it, interpolated from the one before.
+double v_at_arclength(const std::vector<RulerBand>& bands, double s) {
+  const auto centre = [](const RulerBand& b) { return 0.5 * (b.v0_mm + b.v1_mm); };
+  const auto after = std::find_if(bands.begin(), bands.end(),
+                                  [s](const RulerBand& b) { return b.arclength_mm >= s; });
+  if (after == bands.begin()) return centre(bands.front());
+  if (after == bands.end()) return centre(bands.back());
+  const RulerBand& before = *(after - 1);
+  const double f = (s - before.arclength_mm) / (after->arclength_mm - before.arclength_mm);
+  return centre(before) + f * (centre(*after) - centre(before));
+}
+
+// The anatomical regions a segment shows: in its own arclength, along the whole colon and as
+// the rectangle's v where each begins and ends.
+json ruler_regions_json(const OpenStudy& s, const OpenSegment& segment,
+                        const std::vector<RulerBand>& bands) {
+  const ColonSpan& span = s.view->layout.span(segment.view->id);
+  json out = json::array();
+  for (const AnatomicalInterval& r : s.view->anatomy.within(span.start_mm, span.end_mm)) {
+    const double start = r.start_mm - span.start_mm, end = r.end_mm - span.start_mm;
+    out.push_back({{"name", to_string(r.region)},
+                   {"start_mm", start},
+                   {"end_mm", end},
+                   {"colon_start_mm", r.start_mm},
+                   {"colon_end_mm", r.end_mm},
+                   {"v_start_mm", v_at_arclength(bands, start)},
+                   {"v_end_mm", v_at_arclength(bands, end)}});
+  }
+  return out;
+}
+
 // The ruler of one segment: per band of v, the centerline arclength (within the segment and
-// along the whole colon) and the wall's scale.
+// along the whole colon) and the wall's scale; the anatomical regions along it.
 json ruler_json(const OpenStudy& s, const OpenSegment& segment, int bands) {
   const auto& mesh = segment.view->scene->mesh;
   const double start = s.view->layout.span(segment.view->id).start_mm;
   json v = json::array(), arclength = json::array(), colon = json::array(), scale = json::array();
-  for (const RulerBand& b : flat_ruler(mesh, bands)) {
+  const std::vector<RulerBand> ruler = flat_ruler(mesh, bands);
+  for (const RulerBand& b : ruler) {
     v.push_back(0.5 * (b.v0_mm + b.v1_mm));
     arclength.push_back(b.arclength_mm);
     colon.push_back(start + b.arclength_mm);
@@ -50,7 +86,9 @@ json ruler_json(const OpenStudy& s, const OpenSegment& segment, int bands) {
           {"v_mm", v},
           {"arclength_mm", arclength},
           {"colon_mm", colon},
-          {"wall_mm_per_flat_mm", scale}};
+          {"wall_mm_per_flat_mm", scale},
+          {"anatomy", ruler_regions_json(s, segment, ruler)},
+          {"anatomy_undecided", undecided_json(s.view->anatomy)}};
 }
 
 json map_json(const OpenStudy& s, const OpenSegment& segment, const httplib::Request& req) {
@@ -60,6 +98,7 @@ json map_json(const OpenStudy& s, const OpenSegment& segment, const httplib::Req
   j["point_lps"] = j["position_lps"];
   j["arclength_mm"] = p.camera_s_mm;
   j["colon_mm"] = s.view->layout.span(segment.view->id).start_mm + p.camera_s_mm;
+  j["anatomy"] = region_name_json(s.view->anatomy, j["colon_mm"].get<double>());
   return j;
 }
 
@@ -80,6 +119,7 @@ json locate_json(const OpenStudy& s, const Eigen::Vector3d& lps) {
   j["u"] = p.uv.x();  // canonical, in [0, W]
   j["v"] = p.uv.y();
   j["colon_mm"] = s.view->layout.span(best->view->id).start_mm + p.camera_s_mm;
+  j["anatomy"] = region_name_json(s.view->anatomy, j["colon_mm"].get<double>());
   // Near the cut the image shows the point twice: its copy in the overlap band.
   const double w = best->view->scene->mesh.width_mm;
   const auto twin = render::flat_twin_u(std::clamp(p.uv.x(), 0.0, w), w);

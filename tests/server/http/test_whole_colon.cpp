@@ -1,8 +1,11 @@
 // Every segment of a collapsed colon over the API: the record's layout with the gap stated,
 // each segment's IIIF image, ruler and links, locate finding the right segment, findings per
-// segment placed along the whole colon. The study is the collapsed phantom's, precomputed once
-// (tests/support/study_cache.hpp) and entered into a fresh store as ready.
+// segment placed along the whole colon, named by its anatomical region against the truth. The study
+// is the collapsed phantom's, precomputed once (tests/support/study_cache.hpp) and entered into a
+// fresh store as ready.
 #include <gtest/gtest.h>
+
+#include <algorithm>
 
 #include <nlohmann/json.hpp>
 
@@ -127,6 +130,81 @@ TEST_F(WholeColon, AFindingInTheSecondSegmentIsPlacedAlongTheWholeColon) {
   auto refused = server_->client().Post(api("/annotations"), bad.dump(), "application/json");
   ASSERT_TRUE(refused);
   EXPECT_EQ(refused->status, 404) << refused->body;
+}
+
+// The record names the colon's regions end to end over the layout, in the truth's order (where
+// each lies against the truth: tests/core/study/test_colon_anatomy.cpp).
+TEST_F(WholeColon, TheRecordNamesTheColonsRegionsAlongItsLayout) {
+  const json s = get_json(api(""));
+  EXPECT_TRUE(s["anatomy_undecided"].is_null()) << s["anatomy_undecided"].dump();
+  const json& regions = s["anatomy"];
+  const auto truth = phantom::read_truth(testing::small_phantom_dir(1, 4, true) / "truth.json");
+  ASSERT_EQ(regions.size(), truth.anatomy.size()) << s.dump();
+  EXPECT_EQ(regions.front()["start_mm"].get<double>(), 0.0);
+  EXPECT_NEAR(regions.back()["end_mm"].get<double>(), s["layout"]["length_mm"].get<double>(), 1e-9);
+  for (size_t k = 0; k < regions.size(); ++k) {
+    EXPECT_EQ(regions[k]["name"], truth.anatomy[k].name);
+    if (k > 0) {
+      EXPECT_EQ(regions[k]["start_mm"], regions[k - 1]["end_mm"]);
+    }
+  }
+}
+
+// Each segment's ruler lists the regions it shows, in its own arclength, with the v where each
+// begins and ends; together the rulers cover the record's regions but the gap.
+TEST_F(WholeColon, EachRulerNamesTheRegionsItsSegmentShows) {
+  const json s = get_json(api(""));
+  std::vector<std::string> seen;
+  for (const json& segment : s["layout"]["segments"]) {
+    const json ruler = get_json(api("/ruler?bands=64&segment=" + segment["id"].dump()));
+    const double start = segment["start_mm"], length = segment["length_mm"];
+    const json& regions = ruler["anatomy"];
+    ASSERT_FALSE(regions.empty()) << ruler.dump();
+    EXPECT_NEAR(regions.front()["start_mm"].get<double>(), 0.0, 1e-9);
+    EXPECT_NEAR(regions.back()["end_mm"].get<double>(), length, 1e-6);
+    for (const json& r : regions) {
+      EXPECT_NEAR(r["colon_start_mm"].get<double>() - r["start_mm"].get<double>(), start, 1e-6);
+      EXPECT_LE(r["v_start_mm"].get<double>(), r["v_end_mm"].get<double>());
+      EXPECT_GE(r["v_start_mm"].get<double>(), 0.0);
+      EXPECT_LE(r["v_end_mm"].get<double>(), ruler["height_mm"].get<double>());
+      if (seen.empty() || seen.back() != r["name"]) seen.push_back(r["name"]);
+    }
+  }
+  std::vector<std::string> all;
+  for (const json& r : s["anatomy"]) all.push_back(r["name"]);
+  EXPECT_EQ(seen, all) << "the gap lies inside the sigmoid, so no region is lost";
+}
+
+// A finding placed at each of the phantom's polyps (found through locate, the way back from 3D)
+// is named by the polyp's true region, and its distance from the anal verge is its colon mm.
+// Polyps within 15 mm of a true boundary are left out: there the label may fall either side.
+TEST_F(WholeColon, AFindingAtAPolypGetsThePolypsTrueRegion) {
+  const auto truth = phantom::read_truth(testing::small_phantom_dir(1, 4, true) / "truth.json");
+  int checked = 0;
+  for (const phantom::PolypTruth& polyp : truth.polyps) {
+    const auto region = std::find_if(truth.anatomy.begin(), truth.anatomy.end(), [&](auto& r) {
+      return polyp.arclength_mm >= r.start_mm && polyp.arclength_mm < r.end_mm;
+    });
+    ASSERT_NE(region, truth.anatomy.end());
+    if (polyp.arclength_mm - region->start_mm < 15 || region->end_mm - polyp.arclength_mm < 15)
+      continue;
+    const Eigen::Vector3d& c = polyp.center_lps;
+    const json at = get_json(api("/locate?x=" + std::to_string(c.x()) +
+                                 "&y=" + std::to_string(c.y()) + "&z=" + std::to_string(c.z())));
+    EXPECT_EQ(at["anatomy"], region->name) << "locate, polyp " << polyp.id;
+    const json finding = {{"segment", at["segment"]},
+                          {"u", at["u"]},
+                          {"v", at["v"]},
+                          {"label", "polyp " + std::to_string(polyp.id)}};
+    auto r = server_->client().Post(api("/annotations"), finding.dump(), "application/json");
+    ASSERT_TRUE(r);
+    ASSERT_EQ(r->status, 201) << r->body;
+    const json a = json::parse(r->body);
+    EXPECT_EQ(a["anatomy"], region->name) << "polyp " << polyp.id << " at " << a.dump();
+    EXPECT_EQ(a["from_anal_verge_mm"], a["colon_mm"]);
+    ++checked;
+  }
+  EXPECT_GE(checked, 3) << "of " << truth.polyps.size() << " polyps";
 }
 
 }  // namespace
