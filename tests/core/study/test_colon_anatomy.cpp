@@ -15,6 +15,7 @@
 #include "core/study/study_scene.hpp"
 #include "tests/support/json_file.hpp"
 #include "tests/support/study_cache.hpp"
+#include "tests/support/temp_dir.hpp"
 
 namespace colonflat {
 namespace {
@@ -237,6 +238,7 @@ void expect_regions_match_truth(uint32_t seed, bool collapsed) {
     EXPECT_GE(o.of_labelled, 0.8) << t.name;
   }
   // Each polyp away from a boundary (beyond 15 mm) gets its true region.
+  int checked = 0;
   for (const phantom::PolypTruth& p : truth.polyps) {
     const auto region = std::find_if(truth.anatomy.begin(), truth.anatomy.end(), [&](auto& r) {
       return p.arclength_mm >= r.start_mm && p.arclength_mm < r.end_mm;
@@ -246,7 +248,11 @@ void expect_regions_match_truth(uint32_t seed, bool collapsed) {
     const auto labelled = view.anatomy.region_at(colon_mm_nearest(view, p.center_lps));
     ASSERT_TRUE(labelled.has_value());
     EXPECT_EQ(to_string(*labelled), region->name) << "polyp " << p.id;
+    ++checked;
   }
+  std::cout << "polyps named by their true region: " << checked << " of " << truth.polyps.size()
+            << " (the others within 15 mm of a boundary)\n";
+  EXPECT_GE(checked, 3);
 }
 
 // The generator's path does not vary with the seed (only the folds, polyps, strands and fluid
@@ -268,6 +274,25 @@ TEST(ColonAnatomy, ThePhantomsTruthIsContiguousFromTheAnalEnd) {
     if (k > 0) {
       EXPECT_EQ(truth.anatomy[k].start_mm, truth.anatomy[k - 1].end_mm);
     }
+  }
+}
+
+// A truth.json cached before the anatomy existed gets it, the same as a fresh one's.
+TEST(ColonAnatomy, ACachedTruthWithoutTheAnatomyGetsIt) {
+  const std::filesystem::path fresh = testing::small_phantom_dir() / "truth.json";
+  const testing::TempDir tmp;
+  nlohmann::json old = testing::read_json(fresh);
+  old["colon"].erase("anatomy");
+  write_file_atomically(tmp.path() / "truth.json", old.dump());
+  EXPECT_THROW(phantom::read_truth(tmp.path() / "truth.json"), InvalidInputError);
+  testing::add_missing_anatomy(tmp.path() / "truth.json");
+  const auto upgraded = phantom::read_truth(tmp.path() / "truth.json").anatomy;
+  const auto expected = phantom::read_truth(fresh).anatomy;
+  ASSERT_EQ(upgraded.size(), expected.size());
+  for (size_t k = 0; k < expected.size(); ++k) {
+    EXPECT_EQ(upgraded[k].name, expected[k].name);
+    EXPECT_DOUBLE_EQ(upgraded[k].start_mm, expected[k].start_mm);
+    EXPECT_DOUBLE_EQ(upgraded[k].end_mm, expected[k].end_mm);
   }
 }
 
