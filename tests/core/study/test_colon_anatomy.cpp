@@ -12,6 +12,8 @@
 #include <iostream>
 
 #include "core/phantom/phantom_truth.hpp"
+#include "core/study/flatten_mesh.hpp"
+#include "core/study/study_document.hpp"
 #include "core/study/study_scene.hpp"
 #include "tests/support/json_file.hpp"
 #include "tests/support/study_cache.hpp"
@@ -351,6 +353,29 @@ TEST(ColonAnatomy, TheRealWholeColonIsLabelledInAnatomicalOrder) {
                   {gca.s.begin(), gca.s.begin() + 2300}};
   EXPECT_THROW(colon_path_anatomy(part.points, part.s), AnatomyUndecidedError);
 }
+
+// Each of the six real tubes is a piece of a colon: its study (flattened from the mesh) names no
+// region and says why, rather than guessing from a piece.
+class RealColonPiece : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(RealColonPiece, NamesNoRegionAndSaysWhy) {
+  const testing::TempDir tmp;
+  const std::filesystem::path study = tmp.path() / "study";
+  (void)run_flatten_mesh(std::filesystem::path(COLONFLAT_GCA_DATA) / GetParam(), study);
+  const StudyColon colon = read_study_colon(study, read_study_document(study / "study.json"));
+  EXPECT_TRUE(colon.anatomy.regions.empty());
+  EXPECT_NE(colon.anatomy.undecided.find("not a whole colon"), std::string::npos)
+      << colon.anatomy.undecided;
+  std::cout << GetParam() << ": " << colon.anatomy.undecided << "\n";
+}
+
+INSTANTIATE_TEST_SUITE_P(Gca, RealColonPiece,
+                         ::testing::Values("edin00020-descending-tube.vtk",
+                                           "edin00020-rectum-sigmoid-genus3.vtk",
+                                           "edin00020-hepatic-flexure-small-tube.vtk",
+                                           "edin00060-descending-sigmoid-tube.vtk",
+                                           "edin00060-ascending-tube.vtk",
+                                           "edin00060-transverse-tube.vtk"));
 
 }  // namespace
 }  // namespace colonflat
