@@ -14,6 +14,7 @@
 #include "core/io/dicom.hpp"
 #include "core/io/nifti.hpp"
 #include "core/phantom/anatomy.hpp"
+#include "core/phantom/colon_path.hpp"
 #include "tests/support/phantom_cache.hpp"
 
 namespace colonflat::phantom {
@@ -94,6 +95,33 @@ TEST(Phantom, TruthDescribesTheVolume) {
   EXPECT_LT(std::abs(rectum.x()), 15.0);
   EXPECT_LT(rectum.z(), cecum.z());
   EXPECT_LT(cecum.x(), -50.0);
+}
+
+// The true regions run end to end from the anal end, bounded by their landmarks, and each
+// flexure (bounded by the bend rule, not by a landmark) holds the control point named for it.
+TEST(Phantom, AnatomyRunsFromTheAnalEndWithEachFlexureAroundItsLandmark) {
+  const ColonPath path(anatomical_colon_controls(), 1.0);
+  const std::vector<PathRegion> regions = anatomical_regions(path);
+  const std::vector<std::string> names = {"rectum",          "sigmoid",    "descending",
+                                          "splenic_flexure", "transverse", "hepatic_flexure",
+                                          "ascending",       "cecum"};
+  ASSERT_EQ(regions.size(), names.size());
+  EXPECT_EQ(regions.front().start_mm, 0.0);
+  EXPECT_EQ(regions.back().end_mm, path.length());
+  for (size_t k = 0; k < regions.size(); ++k) {
+    EXPECT_EQ(regions[k].name, names[k]);
+    EXPECT_GT(regions[k].end_mm, regions[k].start_mm) << names[k];
+    if (k > 0) {
+      EXPECT_EQ(regions[k].start_mm, regions[k - 1].end_mm);
+    }
+  }
+  EXPECT_EQ(regions[0].end_mm, path.landmark("rectosigmoid"));
+  EXPECT_EQ(regions[1].end_mm, path.landmark("sigmoid_descending"));
+  for (const auto& [k, landmark] : {std::pair{3, "splenic_flexure"}, {5, "hepatic_flexure"}}) {
+    EXPECT_LT(regions[k].start_mm, path.landmark(landmark)) << landmark;
+    EXPECT_GT(regions[k].end_mm, path.landmark(landmark)) << landmark;
+  }
+  EXPECT_EQ(loaded().truth.anatomy.size(), regions.size()) << "written into truth.json";
 }
 
 TEST(Phantom, CenterlineRunsThroughAirOrFluid) {
