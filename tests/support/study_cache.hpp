@@ -5,11 +5,13 @@
 
 namespace colonflat::testing {
 
-/// Study directory made by run_precompute from small_phantom_dir(seed, strands, collapsed).
-inline std::filesystem::path small_study_dir(uint32_t seed = 1, int strands = 4,
-                                             bool collapsed = false) {
+/// Study directory made by run_precompute from small_phantom_dir(seed, strands, collapsed,
+/// position).
+inline std::filesystem::path small_study_dir(
+    uint32_t seed = 1, int strands = 4, bool collapsed = false,
+    phantom::PatientPosition position = phantom::PatientPosition::kSupine) {
   namespace fs = std::filesystem;
-  const fs::path phantom = small_phantom_dir(seed, strands, collapsed);
+  const fs::path phantom = small_phantom_dir(seed, strands, collapsed, position);
   // The suffix names the study format the cache holds: a stale cache from an older build is
   // recomputed, not read.
   const fs::path dir = phantom.string() + "-study-v2";

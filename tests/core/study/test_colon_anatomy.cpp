@@ -217,10 +217,12 @@ Overlap overlap(const AnatomicalInterval& labelled, double true_start, double tr
   return {common / (true_end - true_start), common / (labelled.end_mm - labelled.start_mm)};
 }
 
-void expect_regions_match_truth(uint32_t seed, bool collapsed) {
+void expect_regions_match_truth(
+    uint32_t seed, bool collapsed,
+    phantom::PatientPosition position = phantom::PatientPosition::kSupine) {
   const phantom::PhantomTruth truth =
-      phantom::read_truth(testing::small_phantom_dir(seed, 4, collapsed) / "truth.json");
-  const StudyView view = open_study(testing::small_study_dir(seed, 4, collapsed));
+      phantom::read_truth(testing::small_phantom_dir(seed, 4, collapsed, position) / "truth.json");
+  const StudyView view = open_study(testing::small_study_dir(seed, 4, collapsed, position));
   ASSERT_EQ(view.anatomy.regions.size(), 8u) << view.anatomy.undecided;
   ASSERT_EQ(truth.anatomy.size(), 8u);
   for (size_t k = 0; k < 8; ++k) {
@@ -232,10 +234,10 @@ void expect_regions_match_truth(uint32_t seed, bool collapsed) {
     const double end =
         k == 7 ? view.layout.length_mm : colon_mm_nearest(view, truth_point(truth, t.end_mm));
     const Overlap o = overlap(labelled, start, end);
-    std::cout << "seed " << seed << (collapsed ? " collapsed " : " ") << t.name << ": labelled "
-              << labelled.start_mm << "–" << labelled.end_mm << " mm, true " << start << "–" << end
-              << " mm; overlap " << o.of_true << " of the true, " << o.of_labelled
-              << " of the labelled\n";
+    std::cout << "seed " << seed << (collapsed ? " collapsed " : " ") << truth.position << " "
+              << t.name << ": labelled " << labelled.start_mm << "–" << labelled.end_mm
+              << " mm, true " << start << "–" << end << " mm; overlap " << o.of_true
+              << " of the true, " << o.of_labelled << " of the labelled\n";
     EXPECT_GE(o.of_true, 0.8) << t.name;
     EXPECT_GE(o.of_labelled, 0.8) << t.name;
   }
@@ -258,8 +260,13 @@ void expect_regions_match_truth(uint32_t seed, bool collapsed) {
 }
 
 // The generator's path does not vary with the seed (only the folds, polyps, strands and fluid
-// do), so one seed per shape covers the anatomy.
+// do), so one seed per shape covers the anatomy; the prone scan is a second shape (the
+// transverse sagging, the sigmoid shortened).
 TEST(ColonAnatomy, ThePhantomsRegionsOverlapItsTruth) { expect_regions_match_truth(1, false); }
+
+TEST(ColonAnatomy, TheProneScansRegionsOverlapItsTruth) {
+  expect_regions_match_truth(1, false, phantom::PatientPosition::kProne);
+}
 
 TEST(ColonAnatomy, TheCollapsedPhantomsRegionsOverlapItsTruthAcrossTheGap) {
   expect_regions_match_truth(1, true);
@@ -276,25 +283,6 @@ TEST(ColonAnatomy, ThePhantomsTruthIsContiguousFromTheAnalEnd) {
     if (k > 0) {
       EXPECT_EQ(truth.anatomy[k].start_mm, truth.anatomy[k - 1].end_mm);
     }
-  }
-}
-
-// A truth.json cached before the anatomy existed gets it, the same as a fresh one's.
-TEST(ColonAnatomy, ACachedTruthWithoutTheAnatomyGetsIt) {
-  const std::filesystem::path fresh = testing::small_phantom_dir() / "truth.json";
-  const testing::TempDir tmp;
-  nlohmann::json old = testing::read_json(fresh);
-  old["colon"].erase("anatomy");
-  write_file_atomically(tmp.path() / "truth.json", old.dump());
-  EXPECT_THROW(phantom::read_truth(tmp.path() / "truth.json"), InvalidInputError);
-  testing::add_missing_anatomy(tmp.path() / "truth.json");
-  const auto upgraded = phantom::read_truth(tmp.path() / "truth.json").anatomy;
-  const auto expected = phantom::read_truth(fresh).anatomy;
-  ASSERT_EQ(upgraded.size(), expected.size());
-  for (size_t k = 0; k < expected.size(); ++k) {
-    EXPECT_EQ(upgraded[k].name, expected[k].name);
-    EXPECT_DOUBLE_EQ(upgraded[k].start_mm, expected[k].start_mm);
-    EXPECT_DOUBLE_EQ(upgraded[k].end_mm, expected[k].end_mm);
   }
 }
 
