@@ -35,6 +35,7 @@
 
 #include "core/common/atomic_file.hpp"
 #include "core/common/errors.hpp"
+#include "core/io/derived_instance.hpp"
 
 namespace colonflat {
 namespace fs = std::filesystem;
@@ -739,17 +740,6 @@ void require_text(const std::string& value, const char* field, size_t max_chars)
   if (value.size() > max_chars)
     throw InvalidInputError(std::string("write_dicom_series: metadata ") + field +
                             " is longer than " + std::to_string(max_chars) + " characters");
-}
-
-/// Descriptions are free text: made to fit LO (64 characters, no backslash) rather than refused.
-std::string fit_lo(std::string value) {
-  for (char& c : value)
-    if (c == '\\' || (static_cast<unsigned char>(c) < 0x20)) c = ' ';
-  if (value.size() <= 64) return value;
-  size_t cut = 64;
-  while (cut > 0 && (static_cast<unsigned char>(value[cut]) & 0xC0) == 0x80)
-    --cut;  // UTF-8 boundary
-  return value.substr(0, cut);
 }
 
 struct SeriesAttributes {

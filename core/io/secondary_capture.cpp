@@ -8,8 +8,8 @@
 #include <dcmtk/dcmdata/dcvrda.h>
 #include <dcmtk/dcmdata/dcvrtm.h>
 
-#include "core/common/atomic_file.hpp"
 #include "core/common/errors.hpp"
+#include "core/io/derived_instance.hpp"
 #include "core/io/dicom.hpp"
 
 namespace colonflat {
@@ -27,13 +27,6 @@ void set(DcmItem& ds, const DcmTagKey& key, Uint16 value) {
     throw IoError("write_secondary_capture: cannot set " + std::string(DcmTag(key).getTagName()));
 }
 
-// Free text made to fit LO: 64 characters, no backslash or control characters.
-std::string fit_lo(std::string value) {
-  for (char& c : value)
-    if (c == '\\' || static_cast<unsigned char>(c) < 0x20) c = ' ';
-  return value.size() <= 64 ? value : value.substr(0, 64);
-}
-
 void check(const SecondaryCaptureImage& image, const SourceStudyAttributes& source,
            const SecondaryCaptureInstance& instance) {
   if (image.width <= 0 || image.height <= 0 || image.width > 65535 || image.height > 65535)
@@ -48,23 +41,6 @@ void check(const SecondaryCaptureImage& image, const SourceStudyAttributes& sour
   if (!valid_dicom_uid(instance.series_instance_uid))
     throw InvalidInputError("write_secondary_capture: series UID '" + instance.series_instance_uid +
                             "' is not a valid DICOM UID");
-}
-
-// Patient and General Study modules, copied as stored: the PACS matches on them.
-void put_source(DcmItem& ds, const SourceStudyAttributes& s) {
-  if (!s.specific_character_set.empty())
-    set(ds, DCM_SpecificCharacterSet, s.specific_character_set);
-  set(ds, DCM_PatientName, s.patient_name);
-  set(ds, DCM_PatientID, s.patient_id);
-  set(ds, DCM_PatientBirthDate, s.patient_birth_date);
-  set(ds, DCM_PatientSex, s.patient_sex);
-  set(ds, DCM_StudyInstanceUID, s.study_instance_uid);
-  set(ds, DCM_StudyDate, s.study_date);
-  set(ds, DCM_StudyTime, s.study_time);
-  set(ds, DCM_ReferringPhysicianName, s.referring_physician_name);
-  set(ds, DCM_StudyID, s.study_id);
-  set(ds, DCM_AccessionNumber, s.accession_number);
-  if (!s.study_description.empty()) set(ds, DCM_StudyDescription, s.study_description);
 }
 
 // General Series, General Equipment, SC Equipment, General Image and SOP Common.
@@ -124,22 +100,10 @@ std::string write_secondary_capture(const SecondaryCaptureImage& image,
   const std::string sop_uid = new_dicom_uid();
   DcmFileFormat ff;
   DcmDataset& ds = *ff.getDataset();
-  put_source(ds, source);
+  put_source_study_attributes(ds, source);
   put_instance(ds, instance, sop_uid);
   put_pixels(ds, image);
-  const fs::path tmp = temporary_sibling(file);
-  const OFCondition status =
-      ff.saveFile(tmp.c_str(), EXS_LittleEndianExplicit, EET_ExplicitLength, EGL_withoutGL);
-  std::error_code ec;
-  if (status.bad()) {
-    fs::remove(tmp, ec);
-    throw IoError("cannot write " + file.string() + ": " + status.text());
-  }
-  fs::rename(tmp, file, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    throw IoError("cannot write " + file.string() + ": " + ec.message());
-  }
+  save_dicom_file(ff, file);
   return sop_uid;
 }
 
