@@ -6,23 +6,18 @@
 #include "core/common/errors.hpp"
 #include "core/io/dicom.hpp"
 #include "core/io/secondary_capture.hpp"
+#include "core/io/structured_report.hpp"
 #include "core/render/flat_band.hpp"
 #include "core/render/text_page.hpp"
+#include "core/study/capture_image.hpp"
+#include "core/study/findings_sr.hpp"
 
 namespace colonflat {
 namespace fs = std::filesystem;
 
 namespace {
 
-constexpr int kFlatSeriesNumber = 901, kReportSeriesNumber = 902;
-
-SecondaryCaptureImage rgb_of(const render::RgbaImage& image) {
-  SecondaryCaptureImage out{image.width, image.height, {}};
-  out.rgb.resize(size_t(image.width) * size_t(image.height) * 3);
-  for (size_t p = 0, n = size_t(image.width) * size_t(image.height); p < n; ++p)
-    std::copy_n(image.pixels.data() + p * 4, 3, out.rgb.data() + p * 3);
-  return out;
-}
+constexpr int kFlatSeriesNumber = 901, kReportSeriesNumber = 902, kSrSeriesNumber = 904;
 
 double scale_of(const render::FlatMesh& mesh, const StudyExportOptions& o) {
   if (o.px_per_mm > 0) return o.px_per_mm;
@@ -32,7 +27,7 @@ double scale_of(const render::FlatMesh& mesh, const StudyExportOptions& o) {
 StudyExportFile write(const render::RgbaImage& image, const SourceStudyAttributes& source,
                       const SecondaryCaptureInstance& instance, const fs::path& file,
                       const char* kind) {
-  const std::string sop = write_secondary_capture(rgb_of(image), source, instance, file);
+  const std::string sop = write_secondary_capture(capture_image(image), source, instance, file);
   return {file, instance.series_instance_uid, sop, kind};
 }
 
@@ -69,20 +64,44 @@ std::vector<ExportPart> plan_parts(const StudyView& view, const StudyExportOptio
   return parts;
 }
 
+// Each finding's key images, then the SR that references them; `key_images_done` hears the
+// number of findings whose key images are written.
+void append_key_images_and_sr(const StudyView& view, const FindingsReport& report,
+                              const FlatDraw& draw, const EndoluminalDraw& endoluminal,
+                              const SourceStudyAttributes& source, const fs::path& out_dir,
+                              const StudyExportOptions& options,
+                              std::vector<StudyExportFile>& files,
+                              const std::function<void(int)>& key_images_done) {
+  int written = 0;
+  const std::vector<FindingKeyImages> keys = write_key_images(
+      view, report, draw, endoluminal, source, out_dir, options.key_images,
+      [&](const fs::path& file, const std::string& series, const std::string& sop) {
+        files.push_back({file, series, sop, "key_image"});
+        if (++written % 2 == 0) key_images_done(written / 2);
+      });
+  StructuredReportInstance sr;
+  sr.series_instance_uid = new_dicom_uid();
+  sr.series_number = kSrSeriesNumber;
+  sr.series_description = "colonflat findings report (SR)";
+  sr.private_schemes = findings_sr_schemes();
+  const fs::path file = out_dir / "sr.dcm";
+  const std::string sop = write_structured_report(findings_sr_tree(report, keys), source, sr, file);
+  files.push_back({file, sr.series_instance_uid, sop, "sr"});
+}
+
 }  // namespace
 
-std::vector<StudyExportFile> write_study_export(const StudyView& view, const FlatDraw& draw,
-                                                const std::vector<std::string>& findings,
-                                                const SourceStudyAttributes& source,
-                                                const fs::path& out_dir,
-                                                const StudyExportOptions& options,
-                                                const ProgressFn& progress) {
+std::vector<StudyExportFile> write_study_export(
+    const StudyView& view, const FlatDraw& draw, const EndoluminalDraw& endoluminal,
+    const FindingsReport& report, const SourceStudyAttributes& source, const fs::path& out_dir,
+    const StudyExportOptions& options, const ProgressFn& progress) {
   if (view.segments.empty())
     throw InvalidInputError(view.dir.string() + ": the study has no flattened segment to export");
   if (options.part_px < 16 || options.part_px > 8192)
     throw InvalidInputError("write_study_export: part_px must be within [16, 8192]");
   const std::vector<ExportPart> parts = plan_parts(view, options);
   const int n = int(parts.size());
+  const int steps = n + 1 + int(report.findings.size());
   std::error_code ec;
   fs::create_directories(out_dir, ec);
   if (ec) throw IoError("cannot create " + out_dir.string() + ": " + ec.message());
@@ -98,7 +117,7 @@ std::vector<StudyExportFile> write_study_export(const StudyView& view, const Fla
   flat.derivation_description =
       "conformal flattening of the colon wall, ray cast from the CT (colonflat)";
   for (int k = 0; k < n; ++k) {
-    if (progress) progress("render", double(k) / (n + 1));
+    if (progress) progress("render", double(k) / steps);
     const ExportPart& part = parts[size_t(k)];
     const render::FlatRequest& r = part.request;
     const int id = part.segment->id;
@@ -113,14 +132,18 @@ std::vector<StudyExportFile> write_study_export(const StudyView& view, const Fla
     files.push_back(write(draw(id, r), source, flat,
                           out_dir / ("flat-" + std::to_string(k + 1) + ".dcm"), "flat"));
   }
-  if (progress) progress("render", double(n) / (n + 1));
-  SecondaryCaptureInstance report;
-  report.series_instance_uid = new_dicom_uid();
-  report.series_number = kReportSeriesNumber;
-  report.series_description = "colonflat findings report";
-  report.derivation_description = "findings marked on the flattened colon (colonflat)";
-  files.push_back(
-      write(render::render_text_page(findings), source, report, out_dir / "report.dcm", "report"));
+  if (progress) progress("render", double(n) / steps);
+  SecondaryCaptureInstance page;
+  page.series_instance_uid = new_dicom_uid();
+  page.series_number = kReportSeriesNumber;
+  page.series_description = "colonflat findings report";
+  page.derivation_description = "findings marked on the flattened colon (colonflat)";
+  files.push_back(write(render::render_text_page(findings_report_lines(report)), source, page,
+                        out_dir / "report.dcm", "report"));
+  append_key_images_and_sr(view, report, draw, endoluminal, source, out_dir, options, files,
+                           [&](int done) {
+                             if (progress) progress("render", double(n + 1 + done) / steps);
+                           });
   return files;
 }
 

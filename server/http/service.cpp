@@ -40,6 +40,7 @@ struct Service::Impl {
     mount_iiif_routes(http, ctx);
     mount_view_routes(http, ctx);
     mount_annotation_routes(http, ctx);
+    mount_report_routes(http, ctx);
     mount_dicomweb_routes(http, ctx);
     mount_viewer();
   }

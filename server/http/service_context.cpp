@@ -38,37 +38,6 @@ OpenStudies::Options open_study_options(const ServiceConfig& c) {
   return o;
 }
 
-// The report page: one line per finding (label, segment, where along the colon, size, author),
-// then what could not be flattened — the wall no image shows is stated, never dropped.
-std::vector<std::string> findings_lines(const std::vector<AnnotationRecord>& annotations,
-                                        const ColonLayout& layout) {
-  std::vector<std::string> lines = {"colonflat findings: " + std::to_string(annotations.size())};
-  const auto mm = [](const json& v) { return std::to_string(std::lround(v.get<double>())); };
-  for (size_t n = 0; n < annotations.size(); ++n) {
-    const json a = json::parse(annotations[n].body, nullptr, false);
-    if (!a.is_object()) continue;
-    std::string line = std::to_string(n + 1) + ". " + a.value("label", std::string("(no label)"));
-    if (a.contains("segment")) line += ", segment " + a["segment"].dump();
-    if (a.contains("colon_mm")) line += ", " + mm(a["colon_mm"]) + " mm from the rectum end";
-    if (a.contains("u") && a.contains("v"))
-      line += " (flat u " + mm(a["u"]) + ", v " + mm(a["v"]) + " mm)";
-    if (a.contains("size")) line += ", size " + mm(a["size"]["mm"]) + " mm";
-    if (!a.value("author", std::string()).empty()) line += ", by " + a["author"].get<std::string>();
-    lines.push_back(line);
-  }
-  if (annotations.empty()) lines.push_back("No findings were marked.");
-  for (const ColonGap& g : layout.gaps)
-    lines.push_back("Collapsed between segments " + std::to_string(g.after_id) + " and " +
-                    std::to_string(g.before_id) + ": " +
-                    std::to_string(std::lround(g.length_mm())) + " mm not visible, review in 2D");
-  for (const ColonSpan& s : layout.segments)
-    if (!s.flattened)
-      lines.push_back("Segment " + std::to_string(s.id) + " (" +
-                      std::to_string(std::lround(s.end_mm - s.start_mm)) +
-                      " mm) could not be flattened: review in 2D");
-  return lines;
-}
-
 // A failed export's problem document; a shutdown is the service's unavailability, not an error.
 json export_problem(std::exception_ptr error) {
   try {
@@ -128,6 +97,17 @@ const DicomWebEndpoint& ServiceContext::endpoint_named(const std::string& name) 
   return it->second;
 }
 
+FindingsReport ServiceContext::findings_report_of(const std::string& study_id,
+                                                  const OpenStudy& s) const {
+  std::vector<json> annotations;
+  for (const AnnotationRecord& a : store.annotations(study_id)) {
+    json body = json::parse(a.body);
+    body["id"] = a.id;
+    annotations.push_back(std::move(body));
+  }
+  return findings_report(annotations, s.view->layout);
+}
+
 void ServiceContext::run_study_job(const StudyRecord& r, const ProgressFn& progress) {
   lower_this_thread_priority();  // a job worker only ever does background work
   if (const auto source = read_dicomweb_source(store.input_dir(r.id))) {
@@ -140,9 +120,9 @@ void ServiceContext::run_study_job(const StudyRecord& r, const ProgressFn& progr
   run_precompute(store.input_dir(r.id) / r.input_name, store.study_dir(r.id), {}, progress);
 }
 
-// Renders the results as Secondary Captures into the source study and stores them by STOW-RS;
-// each part's draw passes the render gate on its own as background work, so readers' tiles go
-// first.
+// Renders the results (Secondary Captures, key images, the SR) into the source study and stores
+// them by STOW-RS;
+// each draw passes the render gate on its own as background work, so readers' tiles go first.
 json ServiceContext::run_export_job(const ExportRecord& job, const ProgressFn& progress) {
   lower_this_thread_priority();  // an export worker only ever does background work
   progress("prepare", 0);
@@ -158,9 +138,13 @@ json ServiceContext::run_export_job(const ExportRecord& job, const ProgressFn& p
       const RenderGate::Pass pass = render_gate.enter(RenderGate::Priority::kBackground);
       return s->segment(segment).renderer->render_flat(r);
     };
+    const auto endoluminal = [&](int segment, const render::EndoluminalRequest& r) {
+      const RenderGate::Pass pass = render_gate.enter(RenderGate::Priority::kBackground);
+      return s->segment(segment).renderer->render_endoluminal(r).image;
+    };
     const std::vector<StudyExportFile> files = write_study_export(
-        *s->view, draw, findings_lines(store.annotations(job.study_id), s->view->layout), source,
-        out, {}, [&](std::string_view stage, double f) { progress(stage, 0.8 * f); });
+        *s->view, draw, endoluminal, findings_report_of(job.study_id, *s), source, out, {},
+        [&](std::string_view stage, double f) { progress(stage, 0.8 * f); });
     progress("send", 0.8);
     std::vector<fs::path> paths;
     for (const auto& f : files) paths.push_back(f.file);

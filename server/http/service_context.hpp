@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "core/study/findings_report.hpp"
 #include "server/dicomweb/dicomweb_client.hpp"
 #include "server/http/access.hpp"
 #include "server/http/metrics.hpp"
@@ -42,13 +43,17 @@ struct ServiceContext {
   nlohmann::json record(const StudyRecord& r);
   /// Drops what the service keeps of a study that changes or goes: its open state and tiles.
   void forget(const std::string& id);
+  /// The study's findings report from its stored annotations (with their ids) and the open
+  /// study's layout: what the report resource, the SC page and the SR all show.
+  FindingsReport findings_report_of(const std::string& study_id, const OpenStudy& s) const;
   /// The configured PACS named `name`; NotFound otherwise.
   const DicomWebEndpoint& endpoint_named(const std::string& name) const;
 
  private:
   // A study's job: its input (retrieved from the PACS first for a PACS study), precomputed.
   void run_study_job(const StudyRecord& r, const ProgressFn& progress);
-  // An export's job: the study rendered as Secondary Captures, sent by STOW-RS.
+  // An export's job: the study rendered as Secondary Captures, key images and the SR, sent by
+  // STOW-RS.
   nlohmann::json run_export_job(const ExportRecord& job, const ProgressFn& progress);
 };
 

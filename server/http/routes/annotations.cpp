@@ -36,10 +36,14 @@ json annotation_body(const OpenStudy& s, const json& in) {
               {"point_lps", {p.position_lps.x(), p.position_lps.y(), p.position_lps.z()}},
               {"arclength_mm", p.camera_s_mm},
               {"colon_mm", s.view->layout.span(segment.view->id).start_mm + p.camera_s_mm},
-              {"label", in.value("label", "")},
-              {"author", in.value("author", "")}};
-  if (!out["label"].is_string() || !out["author"].is_string())
-    throw InvalidInputError("label and author are strings");
+              {"label", in.value("label", json(""))},
+              {"author", in.value("author", json(""))},
+              {"comment", in.value("comment", json(""))},
+              {"mass", in.value("mass", json(false))}};
+  if (!out["label"].is_string() || !out["author"].is_string() || !out["comment"].is_string())
+    throw InvalidInputError("label, author and comment are strings");
+  // The reader's call that this is a colonic mass (C-RADS C4 whatever its size).
+  if (!out["mass"].is_boolean()) throw InvalidInputError("mass is true or false");
   if (in.contains("size")) {
     const json& size = in["size"];
     if (!size.is_object() || !size.contains("from") || !size.contains("to"))

@@ -24,6 +24,8 @@ void mount_iiif_routes(httplib::Server& http, ServiceContext& c);
 void mount_view_routes(httplib::Server& http, ServiceContext& c);
 /// Findings: annotations with their wall point and size.
 void mount_annotation_routes(httplib::Server& http, ServiceContext& c);
+/// The findings report: the typed report (findings, C-RADS, what is not shown) as JSON.
+void mount_report_routes(httplib::Server& http, ServiceContext& c);
 /// The PACS: exports as jobs (with events) and series search on a configured DICOMweb server.
 void mount_dicomweb_routes(httplib::Server& http, ServiceContext& c);
 

@@ -14,6 +14,8 @@
 
 #include "core/io/dicom.hpp"
 #include "core/render/flat_band.hpp"
+#include "tests/support/dciodvfy.hpp"
+#include "tests/support/sr_reader.hpp"
 #include "tests/support/study_cache.hpp"
 #include "tests/support/temp_dir.hpp"
 
@@ -44,7 +46,10 @@ TEST(StudyExport, PartsSpanTheRectangleAndItsOverlapBand) {
   const testing::TempDir dir;
   const auto files = write_study_export(
       view, [&](int, const render::FlatRequest& r) { return renderer.render_flat(r); },
-      {"colonflat findings: 0"}, source, dir.path(), options);
+      [&](int, const render::EndoluminalRequest& r) {
+        return renderer.render_endoluminal(r).image;
+      },
+      findings_report({}, view.layout), source, dir.path(), options);
   ASSERT_GE(files.size(), 2u);
   const double band = render::flat_band_mm(mesh.width_mm);
   const int expected = int(std::lround((mesh.width_mm + 2 * band) * options.px_per_mm));
@@ -80,8 +85,11 @@ TEST(StudyExport, EverySegmentIsExportedInOrder) {
         drawn.push_back(id);
         return renderers.at(id)->render_flat(r);
       },
-      {"colonflat findings: 0"}, source, dir.path(), options);
-  ASSERT_EQ(files.size(), drawn.size() + 1);
+      [&](int id, const render::EndoluminalRequest& r) {
+        return renderers.at(id)->render_endoluminal(r).image;
+      },
+      findings_report({}, view.layout), source, dir.path(), options);
+  ASSERT_EQ(files.size(), drawn.size() + 2);  // the parts, the findings page, the SR
   EXPECT_TRUE(std::is_sorted(drawn.begin(), drawn.end())) << "segment 1's parts, then 2's";
   EXPECT_EQ(drawn.front(), 1);
   EXPECT_EQ(drawn.back(), 2);
@@ -97,6 +105,81 @@ TEST(StudyExport, EverySegmentIsExportedInOrder) {
   OFString comments;
   ASSERT_TRUE(last.getDataset()->findAndGetOFString(DCM_ImageComments, comments).good());
   EXPECT_NE(std::string(comments.c_str()).find("segment 2"), std::string::npos) << comments;
+}
+
+// An annotation as the API stores it, at (u, v) of the study's first segment.
+nlohmann::json annotation_at(const StudyView& view, double u, double v, const std::string& id) {
+  const StudySegmentView& segment = view.segments.front();
+  const auto p = segment.locator->at_uv(u, v);
+  EXPECT_TRUE(p) << u << ", " << v;
+  return {{"id", id},
+          {"segment", segment.id},
+          {"u", p->uv.x()},
+          {"v", p->uv.y()},
+          {"point_lps", {p->position_lps.x(), p->position_lps.y(), p->position_lps.z()}},
+          {"colon_mm", view.layout.span(segment.id).start_mm + p->camera_s_mm},
+          {"label", "polyp " + id},
+          {"author", "test"}};
+}
+
+// Findings export their key images (the flattened crop and the endoluminal view, drawn with the
+// study's own renderer) and an SR that references exactly those instances; all pass dciodvfy.
+TEST(StudyExport, FindingsGetKeyImagesAndAnSrThatReferencesThem) {
+  const StudyView view = open_study(testing::small_study_dir());
+  const render::FlatMesh& mesh = view.segments.front().scene->mesh;
+  render::RendererOptions cpu;
+  cpu.backend = render::Backend::kCpu;
+  render::Renderer renderer(cpu);
+  renderer.set_scene(view.segments.front().scene);
+  nlohmann::json sized = annotation_at(view, mesh.width_mm / 2, mesh.height_mm / 3, "a1");
+  sized["size"] = {{"mm", 11.0}};
+  const nlohmann::json plain = annotation_at(view, mesh.width_mm / 4, 2 * mesh.height_mm / 3, "a2");
+  const FindingsReport report = findings_report({sized, plain}, view.layout);
+  StudyExportOptions options;
+  options.px_per_mm = 0.25;
+  options.part_px = 256;
+  options.key_images.crop_px_per_mm = 2;
+  options.key_images.endoluminal_px = 64;
+  SourceStudyAttributes source;
+  source.study_instance_uid = new_dicom_uid();
+  const testing::TempDir dir;
+  std::vector<render::FlatRequest> crops;
+  const auto files = write_study_export(
+      view,
+      [&](int, const render::FlatRequest& r) {
+        crops.push_back(r);
+        return renderer.render_flat(r);
+      },
+      [&](int, const render::EndoluminalRequest& r) {
+        return renderer.render_endoluminal(r).image;
+      },
+      report, source, dir.path(), options);
+  std::vector<StudyExportFile> keys;
+  for (const auto& f : files)
+    if (f.kind == "key_image") keys.push_back(f);
+  ASSERT_EQ(keys.size(), 4u);  // two per finding
+  EXPECT_EQ(keys[0].series_instance_uid, keys[3].series_instance_uid);
+  // The flat crop is centred on the finding (the last two flat draws are the two crops).
+  const render::FlatRequest& crop = crops[crops.size() - 2];
+  EXPECT_NEAR(0.5 * (crop.u0 + crop.u1), report.findings[0].u_mm, 1e-9);
+  EXPECT_EQ(columns_rows(keys[1].file), std::make_pair(64, 64));
+  ASSERT_EQ(files.back().kind, "sr");
+  const testing::ReadSrItem sr = testing::read_structured_report(files.back().file);
+  const auto findings = sr.all("121071", "DCM");
+  ASSERT_EQ(findings.size(), 2u);
+  for (size_t k = 0; k < 2; ++k) {
+    const auto images = findings[k]->all("121080", "DCM");
+    ASSERT_EQ(images.size(), 2u);
+    EXPECT_EQ(images[0]->image_sop_instance_uid, keys[2 * k].sop_instance_uid);
+    EXPECT_EQ(images[1]->image_sop_instance_uid, keys[2 * k + 1].sop_instance_uid);
+  }
+  EXPECT_EQ(sr.one("112222", "DCM")->code, "112243");  // an 11 mm polyp: C3
+  if (testing::dciodvfy_installed())
+    for (const auto& f : files) {
+      if (f.kind == "flat") continue;
+      std::string output;
+      EXPECT_EQ(testing::dciodvfy_errors(f.file, &output), "") << f.file << "\n" << output;
+    }
 }
 
 }  // namespace

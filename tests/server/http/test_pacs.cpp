@@ -4,6 +4,7 @@
 // unreachable, unknown series, not CT, missing slices) end as failed studies with their reason.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -11,11 +12,13 @@
 
 #include "core/io/dicom.hpp"
 #include "core/io/volume_io.hpp"
+#include "core/study/findings_sr.hpp"
 #include "tests/support/dciodvfy.hpp"
 #include "tests/support/orthanc_process.hpp"
 #include "tests/support/phantom_cache.hpp"
 #include "tests/support/run_command.hpp"
 #include "tests/support/server_process.hpp"
+#include "tests/support/sr_reader.hpp"
 #include "tests/support/temp_dir.hpp"
 
 namespace colonflat {
@@ -112,6 +115,55 @@ class Pacs : public ::testing::Test {
     EXPECT_EQ(health->status, 200);
   }
 
+  // The file Orthanc stores as instance `iid`, downloaded.
+  static fs::path orthanc_file(const std::string& iid) {
+    auto file = orthanc_->client().Get("/instances/" + iid + "/file");
+    EXPECT_TRUE(file && file->status == 200);
+    const fs::path local = dir_->path() / (iid + ".dcm");
+    std::ofstream(local, std::ios::binary) << (file ? file->body : std::string());
+    return local;
+  }
+  // The SR as Orthanc stores it: valid, and its findings those annotated (count, order, where
+  // along the colon, size, C-RADS category, comment) with their two key images each.
+  static void expect_report_matches(const fs::path& file, const std::vector<json>& annotated,
+                                    double coverage) {
+    if (testing::dciodvfy_installed()) {
+      std::string output;
+      EXPECT_EQ(testing::dciodvfy_errors(file, &output), "") << output;
+    }
+    const testing::ReadSrItem sr = testing::read_structured_report(file);
+    const auto findings = sr.all("121071", "DCM");
+    ASSERT_EQ(findings.size(), annotated.size());
+    std::vector<CRadsFinding> sizes;
+    for (size_t k = 0; k < annotated.size(); ++k) {
+      const json& a = annotated[k];
+      const testing::ReadSrItem& f = *findings[k];
+      SCOPED_TRACE("finding " + std::to_string(k + 1));
+      const double from_verge = a.value("from_anal_verge_mm", a["colon_mm"].get<double>());
+      ASSERT_TRUE(f.one("112233", "DCM"));
+      EXPECT_NEAR(*f.one("112233", "DCM")->number, from_verge, 1e-6);
+      const std::optional<double> size =
+          a.contains("size") ? std::optional<double>(a["size"]["mm"].get<double>()) : std::nullopt;
+      ASSERT_EQ(f.one("81827009", "SCT") != nullptr, size.has_value());
+      if (size) {
+        EXPECT_NEAR(*f.one("81827009", "SCT")->number, *size, 1e-6);
+      }
+      const auto category = c_rads_category({size, false});
+      ASSERT_EQ(f.one("CRADS", "99COLONFLAT") != nullptr, category.has_value());
+      if (category) {
+        EXPECT_EQ(f.one("CRADS", "99COLONFLAT")->code, c_rads_code(*category).value);
+      }
+      const std::string comment = a.value("comment", "");
+      EXPECT_EQ(f.one("121106", "DCM") ? f.one("121106", "DCM")->text : "", comment);
+      EXPECT_NE(f.one("112039", "DCM")->text.find(a["id"].get<std::string>()), std::string::npos);
+      EXPECT_EQ(f.all("121080", "DCM").size(), 2u);
+      sizes.push_back({size, false});
+    }
+    ASSERT_TRUE(sr.one("112222", "DCM"));
+    EXPECT_EQ(sr.one("112222", "DCM")->code,
+              c_rads_code(c_rads_exam(sizes, coverage).category).value);
+  }
+
   static testing::TempDir* dir_;
   static OrthancProcess* orthanc_;
   static ServerProcess* server_;
@@ -165,6 +217,38 @@ TEST_F(Pacs, IngestFlattenAndExportSecondaryCapturesIntoTheSameStudy) {
   auto a = c.Post("/api/v1/studies/" + id + "/annotations", finding.dump(), "application/json");
   ASSERT_TRUE(a);
   EXPECT_EQ(a->status, 201) << a->body;
+  // A second finding, measured between two wall points and commented: the SR must carry both.
+  const double u = done["rectangle"]["width"].get<double>() / 3;
+  const json measured = {
+      {"u", u},
+      {"v", 150.0},
+      {"label", "polyp"},
+      {"author", "test"},
+      {"comment", "pedunculated"},
+      {"size", {{"from", {{"u", u - 3}, {"v", 147.0}}}, {"to", {{"u", u + 3}, {"v", 153.0}}}}}};
+  auto b = c.Post("/api/v1/studies/" + id + "/annotations", measured.dump(), "application/json");
+  ASSERT_TRUE(b);
+  ASSERT_EQ(b->status, 201) << b->body;
+  const std::vector<json> annotated = {json::parse(a->body), json::parse(b->body)};
+
+  // The report resource: the typed report the printable page, the SC page and the SR come from.
+  auto got = c.Get("/api/v1/studies/" + id + "/report");
+  ASSERT_TRUE(got && got->status == 200) << (got ? got->body : "");
+  const json report = json::parse(got->body);
+  ASSERT_EQ(report["findings"].size(), 2u) << report.dump();
+  EXPECT_TRUE(report["findings"][0]["size_mm"].is_null());
+  EXPECT_TRUE(report["findings"][0]["c_rads"].is_null());  // unmeasured: not categorised
+  EXPECT_NEAR(report["findings"][1]["size_mm"].get<double>(),
+              annotated[1]["size"]["mm"].get<double>(), 1e-9);
+  EXPECT_EQ(report["findings"][1]["comment"], "pedunculated");
+  EXPECT_EQ(report["exam"]["unmeasured_findings"], 1);
+  for (const char* view : {"flat", "endoluminal"}) {
+    auto image = c.Get(report["findings"][1]["key_images"][view].get<std::string>());
+    ASSERT_TRUE(image);
+    EXPECT_EQ(image->status, 200) << view << ": " << image->body;
+    EXPECT_EQ(image->get_header_value("Content-Type"), "image/png") << view;
+  }
+  EXPECT_EQ(c.Get("/api/v1/studies/0123456789abcdef/report")->status, 404);
 
   // An export is a job: 202 at once, its events show the stages, its record the result.
   auto r = c.Post("/api/v1/studies/" + id + "/exports", "", "application/json");
@@ -185,8 +269,15 @@ TEST_F(Pacs, IngestFlattenAndExportSecondaryCapturesIntoTheSameStudy) {
   EXPECT_EQ(record["progress"], 1.0);
   const json exported = record["result"];
   EXPECT_EQ(exported["study_uid"], *study_);
-  ASSERT_EQ(exported["series"].size(), 2u) << record.dump();
-  ASSERT_GE(exported["stored"].size(), 2u) << record.dump();
+  // The flattened parts, the findings page, the key images (two per finding) and the SR.
+  ASSERT_EQ(exported["series"].size(), 4u) << record.dump();
+  std::vector<std::string> kinds, series_uids;
+  for (const json& series : exported["series"]) {
+    kinds.push_back(series["kind"]);
+    series_uids.push_back(series["series_uid"]);
+  }
+  EXPECT_EQ(kinds, (std::vector<std::string>{"flat", "report", "key_image", "sr"}));
+  ASSERT_GE(exported["stored"].size(), 2u + 4u + 1u) << record.dump();
   EXPECT_TRUE(exported["failed"].empty()) << record.dump();
   const json listed = json::parse(c.Get("/api/v1/studies/" + id + "/exports")->body);
   ASSERT_EQ(listed["exports"].size(), 1u);
@@ -222,22 +313,25 @@ TEST_F(Pacs, IngestFlattenAndExportSecondaryCapturesIntoTheSameStudy) {
     if (s["MainDicomTags"]["StudyInstanceUID"] == *study_) orthanc_study = s["ID"];
   ASSERT_FALSE(orthanc_study.empty());
   int checked = 0;
+  std::vector<fs::path> reports;
   for (const json& series : orthanc_->get_json("/studies/" + orthanc_study + "/series")) {
     const std::string uid = series["MainDicomTags"]["SeriesInstanceUID"];
-    if (uid == *series_ || series["MainDicomTags"].value("Modality", "") != "OT") continue;
-    EXPECT_TRUE(uid == exported["series"][0]["series_uid"] ||
-                uid == exported["series"][1]["series_uid"])
-        << uid;
+    const std::string modality = series["MainDicomTags"].value("Modality", "");
+    if (modality == "SR") {
+      EXPECT_EQ(uid, series_uids[3]);
+      for (const json& instance : series["Instances"])
+        reports.push_back(orthanc_file(instance.get<std::string>()));
+      continue;
+    }
+    if (uid == *series_ || modality != "OT") continue;
+    EXPECT_NE(std::find(series_uids.begin(), series_uids.end(), uid), series_uids.end()) << uid;
     for (const json& instance : series["Instances"]) {
       const std::string iid = instance;
       const json tags = orthanc_->get_json("/instances/" + iid + "/simplified-tags");
       EXPECT_EQ(tags["SOPClassUID"], kSecondaryCapture);
       EXPECT_EQ(tags["StudyInstanceUID"], *study_);
       EXPECT_EQ(tags["ImageType"], "DERIVED\\SECONDARY");
-      auto file = orthanc_->client().Get("/instances/" + iid + "/file");
-      ASSERT_TRUE(file && file->status == 200);
-      const fs::path local = dir_->path() / (iid + ".dcm");
-      std::ofstream(local, std::ios::binary) << file->body;
+      const fs::path local = orthanc_file(iid);
       if (testing::dciodvfy_installed()) {
         std::string output;
         EXPECT_EQ(testing::dciodvfy_errors(local, &output), "") << output;
@@ -245,7 +339,9 @@ TEST_F(Pacs, IngestFlattenAndExportSecondaryCapturesIntoTheSameStudy) {
       ++checked;
     }
   }
-  EXPECT_EQ(size_t(checked), exported["stored"].size());
+  EXPECT_EQ(size_t(checked) + reports.size(), exported["stored"].size());
+  ASSERT_EQ(reports.size(), 1u);
+  expect_report_matches(reports.front(), annotated, report["coverage"].get<double>());
 
   // Our own Secondary Captures are not a CT series: ingesting one fails and says why.
   expect_failed_with(create("pacs", *study_, exported["series"][1]["series_uid"]), "no CT series");

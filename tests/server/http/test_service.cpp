@@ -434,6 +434,45 @@ TEST_F(Service, AnnotationsAreFindingsWithA3dPointAndSize) {
   EXPECT_EQ(body_json(list)["annotations"].size(), 1u);
 }
 
+// The report resource is the typed findings report of the stored annotations: a reader-declared
+// mass is C4 whatever its size, the comment comes back, and bad fields are 400 problems.
+TEST_F(Service, TheReportResourceCategorisesTheStoredFindings) {
+  auto c = server_->client();
+  const json mass = {
+      {"u", 10.0},
+      {"v", 200.0},
+      {"label", "mass"},
+      {"comment", "annular, shouldering"},
+      {"mass", true},
+      {"size", {{"from", {{"u", 9.0}, {"v", 199.0}}}, {"to", {{"u", 11.0}, {"v", 201.0}}}}}};
+  auto posted = c.Post(api("/annotations"), mass.dump(), "application/json");
+  ASSERT_TRUE(posted);
+  ASSERT_EQ(posted->status, 201) << posted->body;
+  const json a = body_json(posted);
+  EXPECT_EQ(a["comment"], "annular, shouldering");
+  EXPECT_EQ(a["mass"], true);
+  const json report = body_json(c.Get(api("/report")));
+  EXPECT_EQ(report["findings"].size(), body_json(c.Get(api("/annotations")))["annotations"].size());
+  json ours;
+  for (const json& f : report["findings"])
+    if (f["id"] == a["id"]) ours = f;
+  ASSERT_TRUE(ours.is_object()) << report.dump();
+  EXPECT_EQ(ours["c_rads"]["category"], "C4");
+  EXPECT_NEAR(ours["size_mm"].get<double>(), a["size"]["mm"].get<double>(), 1e-9);
+  EXPECT_NEAR(ours["from_anal_verge_mm"].get<double>(), a["colon_mm"].get<double>(), 1e-9);
+  EXPECT_EQ(ours["comment"], "annular, shouldering");
+  EXPECT_TRUE(ours["anatomy"].is_null());
+  EXPECT_EQ(report["exam"]["category"], "C4");
+  EXPECT_EQ(report["text"][0], "colonflat findings: " + std::to_string(report["findings"].size()));
+  EXPECT_EQ(c.Delete(api("/annotations/" + a["id"].get<std::string>()))->status, 204);
+  json bad = mass;
+  bad["mass"] = "yes";
+  expect_problem(c.Post(api("/annotations"), bad.dump(), "application/json"), 400, "mass");
+  bad = mass;
+  bad["comment"] = 7;
+  expect_problem(c.Post(api("/annotations"), bad.dump(), "application/json"), 400, "comment");
+}
+
 TEST_F(Service, RepeatedTilesComeFromTheCacheAndShowInTheMetrics) {
   auto c = server_->client();
   for (int i = 0; i < 3; ++i) ASSERT_TRUE(c.Get(iiif("0,2048,256,256/128,/0/default.jpg")));
