@@ -1,60 +1,111 @@
-// A printable page of one study's findings: what, where along the colon, size in 3D, and the
-// endoluminal view of each.
+// A printable page of one study's findings report (GET /api/v1/studies/{id}/report: the same
+// typed report the export writes as DICOM SR and SC page): per finding where, how large, its
+// C-RADS category, the reader's comment and its key images; the exam's category; the colon no
+// flattened image shows.
 import { getJson, imageUrl, studyPath } from './api.js';
 
 const id = location.hash.slice(1);
 
-function row(item, index) {
-  const tr = document.createElement('tr');
-  const cells = [
-    String(index + 1),
-    item.label || 'finding',
-    `${((item.colon_mm ?? item.arclength_mm) / 10).toFixed(1)} cm (segment ${item.segment ?? 1})`,
-    item.size ? `${item.size.mm.toFixed(1)} mm` : '',
-    item.point_lps.map((x) => x.toFixed(1)).join(', '),
-  ];
-  for (const text of cells) {
-    const td = document.createElement('td');
-    td.textContent = text;
-    tr.append(td);
-  }
-  const view = document.createElement('td');
-  const image = document.createElement('img');
-  image.alt = `endoluminal view of finding ${index + 1}`;
-  view.append(image);
-  tr.append(view);
-  imageUrl(studyPath(id, `/view3d?segment=${item.segment ?? 1}&u=${item.u}&v=${item.v}&width=320&height=320`))
+function element(tag, text, className) {
+  const e = document.createElement(tag);
+  if (text !== undefined) e.textContent = text;
+  if (className) e.className = className;
+  return e;
+}
+
+function keyImage(path, alt) {
+  const image = element('img');
+  image.alt = alt;
+  imageUrl(path)
     .then((url) => { image.src = url; })
-    .catch(() => { image.alt = 'view unavailable'; });
+    .catch(() => { image.alt = `${alt}: unavailable`; });
+  return image;
+}
+
+function findingCell(item) {
+  const td = element('td');
+  td.append(element('div', item.label || 'finding', 'label'));
+  if (item.mass) td.append(element('div', 'declared a mass'));
+  if (item.comment) td.append(element('div', item.comment, 'comment'));
+  if (item.author) td.append(element('div', `by ${item.author}`, 'author'));
+  return td;
+}
+
+function locationCell(item) {
+  const td = element('td');
+  if (item.anatomy_name || item.anatomy) td.append(element('div', item.anatomy_name || item.anatomy));
+  td.append(element('div', `${(item.from_anal_verge_mm / 10).toFixed(1)} cm from the anal verge`));
+  td.append(element('div', `segment ${item.segment}`, 'author'));
+  return td;
+}
+
+function row(item) {
+  const tr = element('tr');
+  tr.append(element('td', String(item.number)), findingCell(item), locationCell(item));
+  tr.append(element('td', item.size_mm === null ? 'not measured' : `${item.size_mm.toFixed(1)} mm`));
+  tr.append(element('td', item.c_rads ? item.c_rads.category : 'none (unmeasured)'));
+  const images = element('td', undefined, 'key-images');
+  if (item.key_images) {
+    images.append(keyImage(item.key_images.flat, `flattened wall around finding ${item.number}`));
+    images.append(keyImage(item.key_images.endoluminal, `endoluminal view of finding ${item.number}`));
+  }
+  tr.append(images);
   return tr;
 }
 
 function fact(name, value) {
-  const dt = document.createElement('dt');
-  dt.textContent = name;
-  const dd = document.createElement('dd');
-  dd.textContent = value;
-  document.getElementById('study').append(dt, dd);
+  document.getElementById('study').append(element('dt', name), element('dd', value));
+}
+
+function showExam(report) {
+  const exam = report.exam;
+  document.getElementById('exam-category').textContent = exam.category;
+  document.getElementById('exam-meaning').textContent = exam.meaning;
+  const notes = document.getElementById('exam-notes');
+  if (exam.inadequate) {
+    notes.append(element('li', `The flattened images show ${(report.coverage * 100).toFixed(0)} % of the colon, `
+      + `under the ${(exam.adequate_coverage * 100).toFixed(0)} % an adequate exam needs `
+      + `(the findings alone: ${exam.findings_category}).`));
+  }
+  if (exam.unmeasured_findings > 0) {
+    notes.append(element('li', `${exam.unmeasured_findings} finding(s) not measured and not categorised: `
+      + 'measure them before relying on the category.'));
+  }
+}
+
+// The wall no flattened image shows is stated, never dropped.
+function showNotShown(report) {
+  const list = document.getElementById('gaps');
+  for (const gap of report.gaps) {
+    list.append(element('li', `Collapsed between segments ${gap.after_segment} and ${gap.before_segment}, `
+      + `from ${(gap.start_mm / 10).toFixed(1)} cm: ${gap.length_mm.toFixed(0)} mm not visible, review in 2D`));
+  }
+  for (const s of report.unflattened) {
+    list.append(element('li', `Segment ${s.segment} (${s.length_mm.toFixed(0)} mm, from `
+      + `${(s.start_mm / 10).toFixed(1)} cm) could not be flattened: review in 2D`));
+  }
+  if (!report.gaps.length && !report.unflattened.length) list.append(element('li', 'None: the whole colon is flattened.'));
 }
 
 async function main() {
   try {
-    const [study, body] = await Promise.all([getJson(studyPath(id)), getJson(studyPath(id, '/annotations'))]);
+    const [study, report] = await Promise.all([getJson(studyPath(id)), getJson(studyPath(id, '/report'))]);
     const input = study.input || {};
     fact('Study', input.study_description || study.input_name || id);
     fact('Series', input.series_description || '');
     fact('Study UID', input.study_instance_uid || '');
-    fact('Colon length', study.colon_length_mm ? `${(study.colon_length_mm / 10).toFixed(1)} cm` : '');
-    fact('Findings', String(body.annotations.length));
-    // The wall no flattened image shows is stated, never dropped.
-    const layout = study.layout || { gaps: [], segments: [] };
-    fact('Flattened', study.coverage !== undefined
-      ? `${(study.coverage * 100).toFixed(0)} % of the colon in ${layout.segments.filter((x) => x.flattened).length} segment(s)`
-      : '');
-    for (const gap of layout.gaps) fact('Not visible', gap.note);
+    fact('Colon length', `${(report.colon_length_mm / 10).toFixed(1)} cm, ${(report.coverage * 100).toFixed(0)} % flattened`);
+    fact('Findings', String(report.findings.length));
     fact('Printed', new Date().toLocaleString());
-    const findings = [...body.annotations].sort((a, b) => (a.colon_mm ?? a.arclength_mm) - (b.colon_mm ?? b.arclength_mm));
-    document.querySelector('#report tbody').append(...findings.map(row));
+    showExam(report);
+    const tbody = document.querySelector('#report tbody');
+    if (report.findings.length) tbody.append(...report.findings.map(row));
+    else {
+      const none = element('tr');
+      none.append(Object.assign(element('td', 'No findings were marked.'), { colSpan: 6 }));
+      tbody.append(none);
+    }
+    showNotShown(report);
   } catch (e) {
     const error = document.getElementById('error');
     error.textContent = e.message;
