@@ -8,7 +8,6 @@
 #include "core/study/study_export.hpp"
 #include "server/dicomweb/dicom_json.hpp"
 #include "server/dicomweb/pacs_source.hpp"
-#include "server/http/findings_report.hpp"
 #include "server/http/problem.hpp"
 #include "server/jobs/background_priority.hpp"
 
@@ -98,6 +97,17 @@ const DicomWebEndpoint& ServiceContext::endpoint_named(const std::string& name) 
   return it->second;
 }
 
+FindingsReport ServiceContext::findings_report_of(const std::string& study_id,
+                                                  const OpenStudy& s) const {
+  std::vector<json> annotations;
+  for (const AnnotationRecord& a : store.annotations(study_id)) {
+    json body = json::parse(a.body);
+    body["id"] = a.id;
+    annotations.push_back(std::move(body));
+  }
+  return findings_report(annotations, s.view->layout, s.view->anatomy);
+}
+
 void ServiceContext::run_study_job(const StudyRecord& r, const ProgressFn& progress) {
   lower_this_thread_priority();  // a job worker only ever does background work
   if (const auto source = read_dicomweb_source(store.input_dir(r.id))) {
@@ -110,9 +120,9 @@ void ServiceContext::run_study_job(const StudyRecord& r, const ProgressFn& progr
   run_precompute(store.input_dir(r.id) / r.input_name, store.study_dir(r.id), {}, progress);
 }
 
-// Renders the results as Secondary Captures into the source study and stores them by STOW-RS;
-// each part's draw passes the render gate on its own as background work, so readers' tiles go
-// first.
+// Renders the results (Secondary Captures, key images, the SR) into the source study and stores
+// them by STOW-RS;
+// each draw passes the render gate on its own as background work, so readers' tiles go first.
 json ServiceContext::run_export_job(const ExportRecord& job, const ProgressFn& progress) {
   lower_this_thread_priority();  // an export worker only ever does background work
   progress("prepare", 0);
@@ -128,10 +138,13 @@ json ServiceContext::run_export_job(const ExportRecord& job, const ProgressFn& p
       const RenderGate::Pass pass = render_gate.enter(RenderGate::Priority::kBackground);
       return s->segment(segment).renderer->render_flat(r);
     };
+    const auto endoluminal = [&](int segment, const render::EndoluminalRequest& r) {
+      const RenderGate::Pass pass = render_gate.enter(RenderGate::Priority::kBackground);
+      return s->segment(segment).renderer->render_endoluminal(r).image;
+    };
     const std::vector<StudyExportFile> files = write_study_export(
-        *s->view, draw,
-        findings_lines(store.annotations(job.study_id), s->view->layout, s->view->anatomy), source,
-        out, {}, [&](std::string_view stage, double f) { progress(stage, 0.8 * f); });
+        *s->view, draw, endoluminal, findings_report_of(job.study_id, *s), source, out, {},
+        [&](std::string_view stage, double f) { progress(stage, 0.8 * f); });
     progress("send", 0.8);
     std::vector<fs::path> paths;
     for (const auto& f : files) paths.push_back(f.file);
