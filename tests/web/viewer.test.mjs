@@ -221,6 +221,8 @@ describe('the reading-room viewer', { timeout: 900000 }, () => {
     const rows = await page.locator('#flat-view .cut-line').evaluateAll((lines) =>
       new Set(lines.map((l) => l.dataset.row)).size);
     assert.ok(rows >= 4, `a 1.2 m colon in rows of at most 30 cm: ${rows} rows`);
+    // The rulers name the colon's regions under the rows in view: the rectum first.
+    assert.match(await page.locator('#ruler').getAttribute('aria-label'), /regions in view: rectum, sigmoid/);
     await shot('02-flattened-colon-rows-1280');
   });
 
@@ -279,7 +281,9 @@ describe('the reading-room viewer', { timeout: 900000 }, () => {
     await page.mouse.click(centre.x, centre.y);
     for (const id of ['#view3d', '#mpr-axial', '#mpr-coronal', '#mpr-sagittal', '#overview'])
       await imageLoaded(page, id);
-    assert.match(await page.locator('#where').innerText(), /cm from the rectum/);
+    // The point is named by its region of the colon and its distance from the anal verge.
+    assert.match(await page.locator('#where').innerText(),
+                 /(rectum|sigmoid|descending|splenic flexure|transverse|hepatic flexure|ascending|cecum) · [\d.]+ cm from the anal verge/);
     await shot('03-linked-views');
   });
 
@@ -307,6 +311,7 @@ describe('the reading-room viewer', { timeout: 900000 }, () => {
     const measured = page.locator('#findings li', { hasText: 'measured' });
     await measured.waitFor();
     assert.match(await measured.innerText(), /\d+\.\d mm/);
+    assert.match(await measured.innerText(), /(rectum|sigmoid), [\d.]+ cm from the anal verge/);
     const stored = await api(base, `/api/v1/studies/${studyId}/annotations`);
     assert.equal(stored.body.annotations.length, 2);
     await page.reload();
@@ -344,7 +349,19 @@ describe('the reading-room viewer', { timeout: 900000 }, () => {
     report.on('pageerror', (e) => consoleErrors.push(String(e)));
     await report.goto(`${base}/report.html#${studyId}`);
     await report.locator('#report tbody tr').nth(1).waitFor();
-    assert.match(await report.locator('#report tbody').innerText(), /sessile polyp/);
+    const body = await report.locator('#report tbody').innerText();
+    assert.match(body, /sessile polyp/);
+    assert.match(body, /cm from the anal verge/);
+    assert.match(body, /C[0-4]/);  // the measured finding's C-RADS category
+    const api = (await fetch(`${base}/api/v1/studies/${studyId}/report`).then((r) => r.json()));
+    assert.equal(await report.locator('#exam-category').innerText(), api.exam.category);
+    // Each finding's key images: the flattened crop and the endoluminal view, loaded.
+    await report.waitForFunction(() => {
+      const images = [...document.querySelectorAll('.key-images img')];
+      return images.length >= 4 && images.every((i) => i.complete && i.naturalWidth > 0);
+    }, null, { timeout: 120000 });
+    await report.emulateMedia({ media: 'print' });
+    assert.equal(await report.locator('#print').isVisible(), false, 'the Print button is not printed');
     await report.screenshot({ path: path.join(output, '06-report.png'), fullPage: true });
     await report.close();
   });

@@ -108,7 +108,9 @@ export class Findings {
 
   describe(item) {
     const size = item.size && item.size.mm !== undefined ? `, ${item.size.mm.toFixed(1)} mm` : '';
-    return `${item.label || 'finding'} — segment ${segmentOf(item)}, ${(where(item) / 10).toFixed(1)} cm${size}`;
+    const region = item.anatomy ? `${item.anatomy.replace('_', ' ')}, ` : '';
+    return `${item.label || 'finding'} — ${region}${(where(item) / 10).toFixed(1)} cm from the anal verge` +
+           ` (segment ${segmentOf(item)})${size}`;
   }
 
   render() {

@@ -314,7 +314,9 @@ export class FlatView {
     g.scale(devicePixelRatio, devicePixelRatio);
     g.clearRect(0, 0, width, height);
     g.font = '11px system-ui, sans-serif';
+    this.regionsInView = new Set();
     for (const piece of this.plan.pieces) this.drawPieceRuler(g, piece, width, height);
+    canvas.setAttribute('aria-label', `ruler; colon regions in view: ${[...this.regionsInView].join(', ') || 'none named'}`);
     this.drawScaleBar();
   }
 
@@ -349,6 +351,31 @@ export class FlatView {
       lastLabel = x;
     }
     this.drawPieceEnds(g, piece, start, end);
+    this.drawRegions(g, piece, start.y + 45);
+  }
+
+  // The colon's regions (rectum … cecum, from the server's anatomy) along a piece: a bracket
+  // under each stretch with its name, so the reader always knows where on the colon a row is.
+  drawRegions(g, piece, y) {
+    const r = this.frames.get(piece.segment).ruler, u = r.image_u_mm[0];
+    for (const region of r.anatomy || []) {
+      const v0 = Math.max(region.v_start_mm, piece.v0), v1 = Math.min(region.v_end_mm, piece.v1);
+      if (v1 <= v0) continue;
+      const a = this.pixelOf(piece, u, v0).x, b = this.pixelOf(piece, u, v1).x;
+      g.strokeStyle = '#5fd08a';
+      g.beginPath();
+      g.moveTo(a + 1, y - 4);
+      g.lineTo(a + 1, y);
+      g.lineTo(b - 1, y);
+      g.lineTo(b - 1, y - 4);
+      g.stroke();
+      const name = region.name.replace('_', ' ');
+      this.regionsInView.add(name);
+      if (g.measureText(name).width + 8 > b - a) continue;
+      g.fillStyle = '#5fd08a';
+      g.textAlign = 'center';
+      g.fillText(name, (a + b) / 2, y + 12);
+    }
   }
 
   // Names the ends of a piece: the rectum, the cecum, where a segment starts and ends with the

@@ -50,8 +50,10 @@ export class LinkedViews {
     try {
       const wall = await getJson(studyPath(this.flat.studyId, `/map${query}`));
       if (generation !== this.generation) return;
-      document.getElementById('where').textContent =
-        `segment ${wall.segment} · ${((wall.colon_mm ?? wall.arclength_mm) / 10).toFixed(1)} cm from the rectum`;
+      document.getElementById('where').textContent = [
+        `segment ${wall.segment}`, wall.anatomy ? wall.anatomy.replace('_', ' ') : null,
+        `${((wall.colon_mm ?? wall.arclength_mm) / 10).toFixed(1)} cm from the anal verge`,
+      ].filter(Boolean).join(' · ');
       this.point.wall = wall;
       await Promise.all([
         this.setImage('view3d', `/view3d${query}&width=384&height=384`, generation),
