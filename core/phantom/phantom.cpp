@@ -428,8 +428,8 @@ void PhantomBuilder::place_polyps() {
   add_polyp(K::kSessile, 4, within(splenic, hepatic, 0.20), rng, S::kBetweenFolds);
   add_polyp(K::kPedunculated, 10, within(splenic, hepatic, 0.45), rng, S::kBetweenFolds);
   add_polyp(K::kSessile, 6, within(splenic, hepatic, 0.70), rng, S::kBehindFold);
-  add_polyp(K::kFlat, 7, prone_pool, rng, S::kAnterior);
-  add_polyp(K::kSessile, 12, within(hepatic, L, 0.60), rng, S::kBetweenFolds);
+  add_polyp(K::kFlat, 7, within(hepatic, L, 0.25), rng, S::kBetweenFolds);
+  add_polyp(K::kSessile, 12, prone_pool, rng, S::kAnterior);
   add_polyp(K::kSessile, 7, deepest(0), rng, S::kUnderFluid);
   add_polyp(K::kFlat, 9, deepest(2), rng, S::kUnderFluid);
 }

@@ -47,14 +47,14 @@ ColonAnatomy eight_regions() {
 TEST(FindingsReport, AFindingWithoutItsRegionGetsTheRegionAtItsPlace) {
   const FindingsReport r =
       findings_report({annotation("a1", 423.0)}, two_segments(), eight_regions());
-  EXPECT_EQ(r.findings[0].anatomy, "splenic_flexure");
+  EXPECT_EQ(r.findings[0].anatomy, "transverse");
   EXPECT_EQ(finding_location_text(r.findings[0]),
-            "42.3 cm from the anal verge, splenic flexure of colon (segment 1)");
+            "42.3 cm from the anal verge, transverse colon (segment 1)");
   ColonAnatomy undecided;
   undecided.undecided = "colon anatomy: not a whole colon";
-  const auto lines = findings_report_lines(
-      findings_report({annotation("a1", 423.0)}, two_segments(), undecided));
-  EXPECT_EQ(lines[1].find("splenic"), std::string::npos) << lines[1];
+  const auto lines =
+      findings_report_lines(findings_report({annotation("a1", 423.0)}, two_segments(), undecided));
+  EXPECT_EQ(lines[1].find("transverse"), std::string::npos) << lines[1];
   EXPECT_TRUE(std::any_of(lines.begin(), lines.end(), [](const std::string& l) {
     return l.find("could not be named: colon anatomy: not a whole colon") != std::string::npos;
   }));

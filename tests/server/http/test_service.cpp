@@ -461,7 +461,10 @@ TEST_F(Service, TheReportResourceCategorisesTheStoredFindings) {
   EXPECT_NEAR(ours["size_mm"].get<double>(), a["size"]["mm"].get<double>(), 1e-9);
   EXPECT_NEAR(ours["from_anal_verge_mm"].get<double>(), a["colon_mm"].get<double>(), 1e-9);
   EXPECT_EQ(ours["comment"], "annular, shouldering");
-  EXPECT_TRUE(ours["anatomy"].is_null());
+  // The finding's region of the colon, as the annotation names it, with its name in words.
+  EXPECT_EQ(ours["anatomy"], a["anatomy"]);
+  ASSERT_TRUE(ours["anatomy"].is_string()) << ours.dump();
+  EXPECT_TRUE(ours["anatomy_name"].is_string()) << ours.dump();
   EXPECT_EQ(report["exam"]["category"], "C4");
   EXPECT_EQ(report["text"][0], "colonflat findings: " + std::to_string(report["findings"].size()));
   EXPECT_EQ(c.Delete(api("/annotations/" + a["id"].get<std::string>()))->status, 204);
