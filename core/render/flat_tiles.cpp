@@ -58,6 +58,21 @@ FlatRequest flat_tile_request(double width_mm, double height_mm, FlatImageSize f
   return f;
 }
 
+FlatPixelRegion flat_pixel_region(double width_mm, double height_mm, FlatImageSize full, double u0,
+                                  double v0, double u1, double v1) {
+  const double band = flat_band_mm(width_mm);
+  const double px_u = double(full.width) / (width_mm + 2 * band);
+  const double px_v = double(full.height) / height_mm;
+  const auto cut = [](double pixel, int64_t size) {
+    return std::clamp<int64_t>(int64_t(pixel), 0, size);
+  };
+  const int64_t x0 = cut(std::floor((u0 + band) * px_u), full.width - 1),
+                x1 = cut(std::ceil((u1 + band) * px_u), full.width),
+                y0 = cut(std::floor(v0 * px_v), full.height - 1),
+                y1 = cut(std::ceil(v1 * px_v), full.height);
+  return {x0, y0, std::max<int64_t>(1, x1 - x0), std::max<int64_t>(1, y1 - y0)};
+}
+
 int flat_tile_levels(FlatImageSize full) {
   int z = 0;
   while ((kFlatTileSize << z) < std::max(full.width, full.height)) ++z;

@@ -62,6 +62,14 @@ struct FlatTile {
                                             const FlatPixelRegion& region, int out_width,
                                             int out_height, std::string_view quality);
 
+/// The inverse: the region of the full image `full` (flat_image_size(width_mm, height_mm)) that
+/// shows the part [u0, u1] × [v0, v1] of the rectangle (mm; u may reach into the band, −b … W +
+/// b), rounded outwards to whole pixels and cut to the image, at least one pixel a side. For a
+/// IIIF region that names a part of the wall in mm (a finding's key image).
+[[nodiscard]] FlatPixelRegion flat_pixel_region(double width_mm, double height_mm,
+                                                FlatImageSize full, double u0, double v0, double u1,
+                                                double v1);
+
 /// The number of pyramid levels above full resolution: the smallest z with
 /// kFlatTileSize · 2^z ≥ max(width, height), so that at scale 2^z the image fits one tile.
 [[nodiscard]] int flat_tile_levels(FlatImageSize full);

@@ -4,7 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "core/render/flat_band.hpp"
+#include "core/render/flat_tiles.hpp"
 #include "core/study/key_images.hpp"
 #include "server/http/routes/request_io.hpp"
 #include "server/http/routes/routes.hpp"
@@ -28,21 +28,12 @@ json c_rads_json(CRadsCategory category) {
 json key_image_json(const std::string& id, const OpenSegment& segment, const ReportFinding& f) {
   const render::FlatMesh& mesh = segment.view->scene->mesh;
   const render::FlatRequest crop = key_image_flat_request(*segment.view, f);
-  const double band = render::flat_band_mm(mesh.width_mm);
-  const double px_u = segment.full.width / (mesh.width_mm + 2 * band);
-  const double px_v = segment.full.height / mesh.height_mm;
-  const auto pixel = [](double at, double scale, int size) {
-    return std::clamp(int(std::lround(at * scale)), 0, size);
-  };
-  const int x0 = pixel(crop.u0 + band, px_u, segment.full.width - 1),
-            x1 = pixel(crop.u1 + band, px_u, segment.full.width),
-            y0 = pixel(crop.v0, px_v, segment.full.height - 1),
-            y1 = pixel(crop.v1, px_v, segment.full.height);
-  const int w = std::max(1, x1 - x0), h = std::max(1, y1 - y0);
-  const std::string region = std::to_string(x0) + "," + std::to_string(y0) + "," +
-                             std::to_string(w) + "," + std::to_string(h);
+  const render::FlatPixelRegion r = render::flat_pixel_region(
+      mesh.width_mm, mesh.height_mm, segment.full, crop.u0, crop.v0, crop.u1, crop.v1);
+  const std::string region = std::to_string(r.x) + "," + std::to_string(r.y) + "," +
+                             std::to_string(r.w) + "," + std::to_string(r.h);
   // IIIF scales down only unless asked ("^"): never wider than the region.
-  const std::string size = std::to_string(std::min(crop.width, w)) + ",";
+  const std::string size = std::to_string(std::min<int64_t>(crop.width, r.w)) + ",";
   const std::string seg = std::to_string(f.segment_id);
   return {{"flat", "/iiif/3/" + id + "-" + seg + "/" + region + "/" + size + "/0/default.png"},
           {"endoluminal", "/api/v1/studies/" + id + "/view3d?segment=" + seg +

@@ -88,6 +88,29 @@ TEST(FlatTiles, ARequestCoversItsPartOfTheImage) {
     EXPECT_EQ(to_string(flat_tile_request(w_mm, h_mm, full, {0, 0, 8, 8}, 8, 8, q).mode), q);
 }
 
+// A part of the rectangle in mm names the pixels that show it: the inverse of the request's
+// mapping, rounded outwards, cut to the image.
+TEST(FlatTiles, APartOfTheRectangleNamesThePixelsThatShowIt) {
+  const FlatImageSize full{1000, 16384};
+  const double w_mm = 70, h_mm = 1638.4;  // 0.1 mm per pixel both ways, 15 mm of band
+  EXPECT_EQ(flat_pixel_region(w_mm, h_mm, full, 36.5, 102.5, 61.5, 153.5),
+            (FlatPixelRegion{515, 1025, 250, 510}));
+  EXPECT_EQ(flat_pixel_region(w_mm, h_mm, full, 10.04, 5.06, 10.11, 5.07),
+            (FlatPixelRegion{250, 50, 2, 1}));  // outwards: every pixel that shows some of it
+  // Around a corner: cut to the image, never empty.
+  EXPECT_EQ(flat_pixel_region(w_mm, h_mm, full, -40, -10, -20, 20),
+            (FlatPixelRegion{0, 0, 1, 200}));
+  EXPECT_EQ(flat_pixel_region(w_mm, h_mm, full, 80, 1630, 200, 1700),
+            (FlatPixelRegion{950, 16300, 50, 84}));
+  // The round trip covers the part asked for.
+  const FlatPixelRegion r = flat_pixel_region(w_mm, h_mm, full, 3.33, 400.01, 23.37, 440.02);
+  const FlatRequest back = flat_tile_request(w_mm, h_mm, full, r, 8, 8, "default");
+  EXPECT_LE(back.u0, 3.33);
+  EXPECT_GE(back.u1, 23.37);
+  EXPECT_LE(back.v0, 400.01);
+  EXPECT_GE(back.v1, 440.02);
+}
+
 TEST(FlatTiles, BadTileRequestsAreInvalidInput) {
   const FlatImageSize full{1000, 16384};
   EXPECT_THROW((void)flat_tile_request(100, 1000, full, {0, 0, 8, 8}, 8, 8, "sepia"),
