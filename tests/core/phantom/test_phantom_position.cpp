@@ -13,25 +13,32 @@
 #include <map>
 
 #include "core/common/errors.hpp"
+#include "core/io/nifti.hpp"
 #include "core/phantom/anatomy.hpp"
 #include "core/phantom/phantom.hpp"
+#include "tests/support/phantom_cache.hpp"
 
 namespace colonflat::phantom {
 namespace {
 using Eigen::Vector3d;
 
-const Phantom& scan(uint32_t seed, PatientPosition position) {
-  static std::map<std::pair<uint32_t, PatientPosition>, Phantom> cache;
+// A scan as the build tree's phantom cache holds it: generated once for all test processes
+// (ctest runs each test in a process of its own), read back here.
+struct Scan {
+  Volume labels;
+  PhantomTruth truth;
+};
+
+const Scan& scan(uint32_t seed, PatientPosition position) {
+  static std::map<std::pair<uint32_t, PatientPosition>, Scan> cache;
   const auto key = std::make_pair(seed, position);
   if (auto it = cache.find(key); it != cache.end()) return it->second;
-  PhantomOptions options;
-  options.seed = seed;
-  options.position = position;
-  return cache[key] = generate_phantom(options);
+  const std::filesystem::path dir = testing::small_phantom_dir(seed, 4, false, position);
+  return cache[key] = {read_nifti(dir / "labels.nii.gz"), read_truth(dir / "truth.json")};
 }
 
-const Phantom& supine(uint32_t seed = 1) { return scan(seed, PatientPosition::kSupine); }
-const Phantom& prone(uint32_t seed = 1) { return scan(seed, PatientPosition::kProne); }
+const Scan& supine(uint32_t seed = 1) { return scan(seed, PatientPosition::kSupine); }
+const Scan& prone(uint32_t seed = 1) { return scan(seed, PatientPosition::kProne); }
 
 double landmark(const PhantomTruth& t, const std::string& name) {
   for (const auto& [n, s] : t.landmarks_mm)
@@ -43,7 +50,7 @@ double part_length(const PhantomTruth& t, const char* from, const char* to) {
   return landmark(t, to) - landmark(t, from);
 }
 
-Label label_at(const Phantom& p, const Vector3d& lps) {
+Label label_at(const Scan& p, const Vector3d& lps) {
   const Vector3d ijk = p.labels.geometry().lps_to_index(lps);
   const int64_t i = std::lround(ijk.x()), j = std::lround(ijk.y()), k = std::lround(ijk.z());
   return p.labels.contains(i, j, k) ? Label(p.labels.at(i, j, k)) : kOutsideAir;
@@ -162,15 +169,12 @@ TEST(PositionChange, TheWallCorrespondenceIsMonotoneAndInvertible) {
   EXPECT_NEAR(std::abs(wall.roll_rad(middle)), std::abs(change.transverse_roll_rad), 0.02);
 }
 
-TEST(PronePhantom, IsAnotherSeriesOfTheSameExam) {
-  const auto &s = supine().ct.metadata(), &p = prone().ct.metadata();
-  EXPECT_EQ(s.study_instance_uid, p.study_instance_uid);
-  EXPECT_NE(s.series_instance_uid, p.series_instance_uid);
-  EXPECT_NE(s.frame_of_reference_uid, p.frame_of_reference_uid);
-  EXPECT_EQ(s.patient_position, "HFS");
-  EXPECT_EQ(p.patient_position, "HFP");
+// The two scans as series of one study (PatientPosition HFS and HFP) are checked on the written
+// DICOM by Cli.PhantomWritesTheProneScanOfTheSamePatient.
+TEST(PronePhantom, SaysWhichScanItIs) {
   EXPECT_EQ(prone().truth.position, "prone");
   EXPECT_EQ(supine().truth.position, "supine");
+  for (const auto& c : supine().truth.centerline) ASSERT_EQ(c.supine_arclength_mm, c.arclength_mm);
 }
 
 TEST(PronePhantom, KeepsEveryPolypOnTheWallAndInTheVoxels) {
@@ -253,7 +257,7 @@ TEST(PronePhantom, KeepsTheFoldsOnTheirWall) {
 }
 
 TEST(PronePhantom, SettlesTheFluidAnteriorlySoOtherPolypsAreSubmerged) {
-  const Phantom& p = prone();
+  const Scan& p = prone();
   for (const auto& pool : p.truth.fluid_pools) EXPECT_EQ(pool.dependent_side, "anterior");
   const auto& g = p.labels.geometry();
   double deepest = -1e9;  // fluid lies anterior to (below, prone) the highest level
