@@ -58,6 +58,13 @@ FlatRequest flat_tile_request(double width_mm, double height_mm, FlatImageSize f
   return f;
 }
 
+Eigen::Vector2d flat_pixel_point(double width_mm, double height_mm, FlatImageSize full, double u,
+                                 double v) {
+  const double band = flat_band_mm(width_mm);
+  return {(u + band) * double(full.width) / (width_mm + 2 * band),
+          v * double(full.height) / height_mm};
+}
+
 FlatPixelRegion flat_pixel_region(double width_mm, double height_mm, FlatImageSize full, double u0,
                                   double v0, double u1, double v1) {
   const double band = flat_band_mm(width_mm);

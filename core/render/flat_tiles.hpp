@@ -6,6 +6,7 @@
 // u = x · (W + 2b) / width − b. The service's IIIF and XYZ tiles and the prerendered pyramids
 // (tile_pyramid.hpp) all come from here, so a tile rendered by either is the same request, hence
 // the same bytes.
+#include <Eigen/Core>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -69,6 +70,11 @@ struct FlatTile {
 [[nodiscard]] FlatPixelRegion flat_pixel_region(double width_mm, double height_mm,
                                                 FlatImageSize full, double u0, double v0, double u1,
                                                 double v1);
+
+/// Where (u, v) (mm of the rectangle, u in the band allowed) lies in the full image, in its
+/// continuous pixel coordinates (column x, row y; pixel (i, j) covers [i, i + 1) × [j, j + 1)).
+[[nodiscard]] Eigen::Vector2d flat_pixel_point(double width_mm, double height_mm,
+                                               FlatImageSize full, double u, double v);
 
 /// The number of pyramid levels above full resolution: the smallest z with
 /// kFlatTileSize · 2^z ≥ max(width, height), so that at scale 2^z the image fits one tile.

@@ -5,6 +5,7 @@
 
 #include "core/common/errors.hpp"
 #include "core/io/dicom.hpp"
+#include "core/render/image_marks.hpp"
 #include "core/study/capture_image.hpp"
 #include "core/study/linked_views.hpp"
 
@@ -47,6 +48,11 @@ render::FlatRequest key_image_flat_request(const StudySegmentView& segment, cons
   return r;
 }
 
+Eigen::Vector2d key_image_flat_mark(const render::FlatRequest& crop, const ReportFinding& f) {
+  return {(f.u_mm - crop.u0) / (crop.u1 - crop.u0) * crop.width,
+          (f.v_mm - crop.v0) / (crop.v1 - crop.v0) * crop.height};
+}
+
 render::EndoluminalRequest key_image_endoluminal_request(const StudySegmentView& segment,
                                                          const ReportFinding& f,
                                                          const KeyImageOptions& o) {
@@ -82,10 +88,12 @@ std::vector<FindingKeyImages> write_key_images(
     const StudySegmentView& segment = shown_segment(view, f);
     const std::string n = std::to_string(f.number), at = finding_location_text(f);
     FindingKeyImages key{instance.series_instance_uid, {}, {}};
-    instance.image_comments = "finding " + n + " (flattened, at the centre): " + at;
+    instance.image_comments = "finding " + n + " (flattened, marked): " + at;
     instance.derivation_description = "conformally flattened colon wall around the finding";
-    key.flat_sop_instance_uid = write(flat(segment.id, key_image_flat_request(segment, f, options)),
-                                      "key-" + n + "-flat.dcm");
+    const render::FlatRequest crop = key_image_flat_request(segment, f, options);
+    render::RgbaImage wall = flat(segment.id, crop);
+    render::draw_target_mark(wall, key_image_flat_mark(crop, f));
+    key.flat_sop_instance_uid = write(wall, "key-" + n + "-flat.dcm");
     instance.image_comments = "finding " + n + " (endoluminal view, marked): " + at;
     instance.derivation_description = "endoluminal view of the finding, ray cast from the CT";
     key.endoluminal_sop_instance_uid =

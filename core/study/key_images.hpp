@@ -33,6 +33,9 @@ struct KeyImageOptions {
 render::FlatRequest key_image_flat_request(const StudySegmentView& segment,
                                            const ReportFinding& finding,
                                            const KeyImageOptions& options = {});
+/// Where `finding` lies in the image of `crop` (its key_image_flat_request), in pixels (x along
+/// u, y along v): the centre of the mark drawn on the flattened key image, and of the viewer's.
+Eigen::Vector2d key_image_flat_mark(const render::FlatRequest& crop, const ReportFinding& finding);
 
 /// The endoluminal view of `finding`: the viewer's 3D view (endoluminal_at) at the wall point
 /// its segment's image shows at (u, v) (or, if none is shown there, the wall point nearest to its

@@ -360,6 +360,7 @@ describe('the reading-room viewer', { timeout: 900000 }, () => {
       const images = [...document.querySelectorAll('.key-images img')];
       return images.length >= 4 && images.every((i) => i.complete && i.naturalWidth > 0);
     }, null, { timeout: 120000 });
+    assert.equal(await report.locator('.key-images .mark').count(), 2, 'each flattened crop marks its finding');
     await report.emulateMedia({ media: 'print' });
     assert.equal(await report.locator('#print').isVisible(), false, 'the Print button is not printed');
     await report.screenshot({ path: path.join(output, '06-report.png'), fullPage: true });

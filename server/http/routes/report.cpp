@@ -35,7 +35,13 @@ json key_image_json(const std::string& id, const OpenSegment& segment, const Rep
   // IIIF scales down only unless asked ("^"): never wider than the region.
   const std::string size = std::to_string(std::min<int64_t>(crop.width, r.w)) + ",";
   const std::string seg = std::to_string(f.segment_id);
+  // Where the finding lies in that image, as fractions of its width and height: the page marks it.
+  const Eigen::Vector2d at =
+      render::flat_pixel_point(mesh.width_mm, mesh.height_mm, segment.full, f.u_mm, f.v_mm);
+  const json mark = {{"x", (at.x() - double(r.x)) / double(r.w)},
+                     {"y", (at.y() - double(r.y)) / double(r.h)}};
   return {{"flat", "/iiif/3/" + id + "-" + seg + "/" + region + "/" + size + "/0/default.png"},
+          {"flat_mark", mark},
           {"endoluminal", "/api/v1/studies/" + id + "/view3d?segment=" + seg +
                               "&u=" + std::to_string(f.u_mm) + "&v=" + std::to_string(f.v_mm) +
                               "&width=384&height=384"}};

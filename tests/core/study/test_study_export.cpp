@@ -31,6 +31,16 @@ std::pair<int, int> columns_rows(const std::filesystem::path& file) {
   return {columns, rows};
 }
 
+// A Secondary Capture's pixels: RGB, interleaved, row by row.
+std::vector<uint8_t> rgb_pixels(const std::filesystem::path& file) {
+  DcmFileFormat f;
+  EXPECT_TRUE(f.loadFile(file.c_str()).good()) << file;
+  const Uint8* data = nullptr;
+  unsigned long count = 0;
+  EXPECT_TRUE(f.getDataset()->findAndGetUint8Array(DCM_PixelData, data, &count).good());
+  return data ? std::vector<uint8_t>(data, data + count) : std::vector<uint8_t>{};
+}
+
 TEST(StudyExport, PartsSpanTheRectangleAndItsOverlapBand) {
   const StudyView view = open_study(testing::small_study_dir());
   const render::FlatMesh& mesh = view.segments.front().scene->mesh;
@@ -163,6 +173,20 @@ TEST(StudyExport, FindingsGetKeyImagesAndAnSrThatReferencesThem) {
   const render::FlatRequest& crop = crops[crops.size() - 2];
   EXPECT_NEAR(0.5 * (crop.u0 + crop.u1), report.findings[0].u_mm, 1e-9);
   EXPECT_EQ(columns_rows(keys[1].file), std::make_pair(64, 64));
+  // The flattened key image marks the finding, like the endoluminal one: yellow around its place.
+  const Eigen::Vector2d mark = key_image_flat_mark(crop, report.findings[0]);
+  const auto [cols, rows] = columns_rows(keys[0].file);
+  const std::vector<uint8_t> rgb = rgb_pixels(keys[0].file);
+  Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+  int yellow = 0;
+  for (int y = 0; y < rows; ++y)
+    for (int x = 0; x < cols; ++x) {
+      const uint8_t* p = rgb.data() + 3 * (size_t(y) * cols + x);
+      if (p[0] == 255 && p[1] == 220 && p[2] == 0)
+        sum += Eigen::Vector2d(x + 0.5, y + 0.5), ++yellow;
+    }
+  ASSERT_GT(yellow, 30);
+  EXPECT_LT((sum / yellow - mark).norm(), 1.5) << "the mark is centred on the finding";
   ASSERT_EQ(files.back().kind, "sr");
   const testing::ReadSrItem sr = testing::read_structured_report(files.back().file);
   const auto findings = sr.all("121071", "DCM");

@@ -466,6 +466,12 @@ TEST_F(Service, TheReportResourceCategorisesTheStoredFindings) {
   ASSERT_TRUE(ours["anatomy"].is_string()) << ours.dump();
   EXPECT_TRUE(ours["anatomy_name"].is_string()) << ours.dump();
   EXPECT_EQ(report["exam"]["category"], "C4");
+  // The page marks the finding on its flattened key image: near the crop's centre, inside it.
+  const json& mark = ours["key_images"]["flat_mark"];
+  for (const char* axis : {"x", "y"}) {
+    EXPECT_GT(mark[axis].get<double>(), 0.3) << mark.dump();
+    EXPECT_LT(mark[axis].get<double>(), 0.7) << mark.dump();
+  }
   EXPECT_EQ(report["text"][0], "colonflat findings: " + std::to_string(report["findings"].size()));
   EXPECT_EQ(c.Delete(api("/annotations/" + a["id"].get<std::string>()))->status, 204);
   json bad = mass;

@@ -22,6 +22,19 @@ function keyImage(path, alt) {
   return image;
 }
 
+// The flattened crop with a ring where the finding is (as the DICOM key image has it).
+function markedKeyImage(path, mark, alt) {
+  const frame = element('span', undefined, 'marked');
+  frame.append(keyImage(path, alt));
+  if (mark) {
+    const ring = element('span', undefined, 'mark');
+    ring.style.left = `${(100 * mark.x).toFixed(2)}%`;
+    ring.style.top = `${(100 * mark.y).toFixed(2)}%`;
+    frame.append(ring);
+  }
+  return frame;
+}
+
 function findingCell(item) {
   const td = element('td');
   td.append(element('div', item.label || 'finding', 'label'));
@@ -46,7 +59,8 @@ function row(item) {
   tr.append(element('td', item.c_rads ? item.c_rads.category : 'none (unmeasured)'));
   const images = element('td', undefined, 'key-images');
   if (item.key_images) {
-    images.append(keyImage(item.key_images.flat, `flattened wall around finding ${item.number}`));
+    images.append(markedKeyImage(item.key_images.flat, item.key_images.flat_mark,
+                                 `flattened wall around finding ${item.number}`));
     images.append(keyImage(item.key_images.endoluminal, `endoluminal view of finding ${item.number}`));
   }
   tr.append(images);
