@@ -15,6 +15,7 @@
 #include "core/study/flatten_mesh.hpp"
 #include "core/study/study_document.hpp"
 #include "core/study/study_scene.hpp"
+#include "tests/support/gca_data.hpp"
 #include "tests/support/json_file.hpp"
 #include "tests/support/study_cache.hpp"
 #include "tests/support/temp_dir.hpp"
@@ -357,13 +358,7 @@ TEST_P(RealColonPiece, NamesNoRegionAndSaysWhy) {
   std::cout << GetParam() << ": " << colon.anatomy.undecided << "\n";
 }
 
-INSTANTIATE_TEST_SUITE_P(Gca, RealColonPiece,
-                         ::testing::Values("edin00020-descending-tube.vtk",
-                                           "edin00020-rectum-sigmoid-genus3.vtk",
-                                           "edin00020-hepatic-flexure-small-tube.vtk",
-                                           "edin00060-descending-sigmoid-tube.vtk",
-                                           "edin00060-ascending-tube.vtk",
-                                           "edin00060-transverse-tube.vtk"));
+INSTANTIATE_TEST_SUITE_P(Gca, RealColonPiece, ::testing::ValuesIn(testing::kGcaSurfaces));
 
 }  // namespace
 }  // namespace colonflat

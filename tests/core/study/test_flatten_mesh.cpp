@@ -9,6 +9,7 @@
 
 #include "core/common/errors.hpp"
 #include "core/study/flat_mesh_file.hpp"
+#include "tests/support/gca_data.hpp"
 #include "tests/support/json_file.hpp"
 #include "tests/support/temp_dir.hpp"
 
@@ -42,13 +43,7 @@ TEST_P(RealColon, FlattensWithoutFlipsIntoACompleteStudy) {
   EXPECT_NEAR(flat.height_mm, study["segments"][0]["rectangle"]["height"].get<double>(), 1e-3);
 }
 
-INSTANTIATE_TEST_SUITE_P(Gca, RealColon,
-                         ::testing::Values("edin00020-descending-tube.vtk",
-                                           "edin00020-rectum-sigmoid-genus3.vtk",
-                                           "edin00020-hepatic-flexure-small-tube.vtk",
-                                           "edin00060-descending-sigmoid-tube.vtk",
-                                           "edin00060-ascending-tube.vtk",
-                                           "edin00060-transverse-tube.vtk"));
+INSTANTIATE_TEST_SUITE_P(Gca, RealColon, ::testing::ValuesIn(testing::kGcaSurfaces));
 
 TEST(FlattenMesh, HandlesAndAClosedEndAreRemovedFirst) {
   testing::TempDir tmp;

@@ -41,13 +41,19 @@ std::vector<uint8_t> rgb_pixels(const std::filesystem::path& file) {
   return data ? std::vector<uint8_t>(data, data + count) : std::vector<uint8_t>{};
 }
 
+// A renderer of one segment on the CPU reference ray caster: the same image on every machine.
+std::unique_ptr<render::Renderer> cpu_renderer(const StudySegmentView& segment) {
+  render::RendererOptions cpu;
+  cpu.backend = render::Backend::kCpu;
+  auto renderer = std::make_unique<render::Renderer>(cpu);
+  renderer->set_scene(segment.scene);
+  return renderer;
+}
+
 TEST(StudyExport, PartsSpanTheRectangleAndItsOverlapBand) {
   const StudyView view = open_study(testing::small_study_dir());
   const render::FlatMesh& mesh = view.segments.front().scene->mesh;
-  render::RendererOptions cpu;
-  cpu.backend = render::Backend::kCpu;
-  render::Renderer renderer(cpu);
-  renderer.set_scene(view.segments.front().scene);
+  const auto renderer = cpu_renderer(view.segments.front());
   StudyExportOptions options;
   options.px_per_mm = 0.5;  // small, so the CPU reference renders it in a moment
   options.part_px = 256;
@@ -55,9 +61,9 @@ TEST(StudyExport, PartsSpanTheRectangleAndItsOverlapBand) {
   source.study_instance_uid = new_dicom_uid();
   const testing::TempDir dir;
   const auto files = write_study_export(
-      view, [&](int, const render::FlatRequest& r) { return renderer.render_flat(r); },
+      view, [&](int, const render::FlatRequest& r) { return renderer->render_flat(r); },
       [&](int, const render::EndoluminalRequest& r) {
-        return renderer.render_endoluminal(r).image;
+        return renderer->render_endoluminal(r).image;
       },
       findings_report({}, view.layout, view.anatomy), source, dir.path(), options);
   ASSERT_GE(files.size(), 2u);
@@ -76,11 +82,8 @@ TEST(StudyExport, EverySegmentIsExportedInOrder) {
   const StudyView view = open_study(testing::small_study_dir(1, 4, true));
   ASSERT_EQ(view.segments.size(), 2u);
   std::map<int, std::unique_ptr<render::Renderer>> renderers;
-  render::RendererOptions cpu;
-  cpu.backend = render::Backend::kCpu;
   for (const StudySegmentView& s : view.segments) {
-    renderers[s.id] = std::make_unique<render::Renderer>(cpu);
-    renderers[s.id]->set_scene(s.scene);
+    renderers[s.id] = cpu_renderer(s);
   }
   StudyExportOptions options;
   options.px_per_mm = 0.25;
@@ -137,10 +140,7 @@ nlohmann::json annotation_at(const StudyView& view, double u, double v, const st
 TEST(StudyExport, FindingsGetKeyImagesAndAnSrThatReferencesThem) {
   const StudyView view = open_study(testing::small_study_dir());
   const render::FlatMesh& mesh = view.segments.front().scene->mesh;
-  render::RendererOptions cpu;
-  cpu.backend = render::Backend::kCpu;
-  render::Renderer renderer(cpu);
-  renderer.set_scene(view.segments.front().scene);
+  const auto renderer = cpu_renderer(view.segments.front());
   nlohmann::json sized = annotation_at(view, mesh.width_mm / 2, mesh.height_mm / 3, "a1");
   sized["size"] = {{"mm", 11.0}};
   const nlohmann::json plain = annotation_at(view, mesh.width_mm / 4, 2 * mesh.height_mm / 3, "a2");
@@ -158,10 +158,10 @@ TEST(StudyExport, FindingsGetKeyImagesAndAnSrThatReferencesThem) {
       view,
       [&](int, const render::FlatRequest& r) {
         crops.push_back(r);
-        return renderer.render_flat(r);
+        return renderer->render_flat(r);
       },
       [&](int, const render::EndoluminalRequest& r) {
-        return renderer.render_endoluminal(r).image;
+        return renderer->render_endoluminal(r).image;
       },
       report, source, dir.path(), options);
   std::vector<StudyExportFile> keys;
