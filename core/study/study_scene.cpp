@@ -80,17 +80,17 @@ ColonAnatomy anatomy_or_undecided(const std::vector<Centerline>& centerlines,
   }
 }
 
-}  // namespace
-
-StudyColon read_study_colon(const fs::path& dir, const StudyDocument& document) {
-  const std::vector<Centerline> all = segment_centerlines(dir, document);
-  StudyColon colon{layout_of(document, all), {}};
-  colon.anatomy = anatomy_or_undecided(all, colon.layout);
+// The layout of the segments' centerlines and the anatomy it gives.
+StudyColon colon_of(const StudyDocument& document, const std::vector<Centerline>& centerlines) {
+  StudyColon colon{layout_of(document, centerlines), {}};
+  colon.anatomy = anatomy_or_undecided(centerlines, colon.layout);
   return colon;
 }
 
-ColonLayout read_colon_layout(const fs::path& dir, const StudyDocument& document) {
-  return layout_of(document, segment_centerlines(dir, document));
+}  // namespace
+
+StudyColon read_study_colon(const fs::path& dir, const StudyDocument& document) {
+  return colon_of(document, segment_centerlines(dir, document));
 }
 
 render::FlatMesh render_mesh(const FlatMeshFile& f) {
@@ -135,8 +135,9 @@ StudyView open_study(const fs::path& dir) {
                             "cannot be ray cast");
   view.ct = std::make_shared<const Volume>(read_nifti(dir / "cleansed.nii"));
   const std::vector<Centerline> all = segment_centerlines(dir, view.document);
-  view.layout = layout_of(view.document, all);
-  view.anatomy = anatomy_or_undecided(all, view.layout);
+  StudyColon colon = colon_of(view.document, all);
+  view.layout = std::move(colon.layout);
+  view.anatomy = std::move(colon.anatomy);
   for (size_t k = 0; k < view.document.segments.size(); ++k) {
     const StudySegmentRecord& s = view.document.segments[k];
     if (!s.flattened()) continue;

@@ -46,18 +46,15 @@ struct StudyView {
 /// anatomy labels it (a study whose colon is not whole opens with the anatomy undecided).
 StudyView open_study(const std::filesystem::path& dir);
 
-/// The layout of the study in `dir` whose study.json is `document` (its segments with
-/// centerline.json's centerlines), without reading the CT or meshes. Throws as open_study does
-/// for centerline.json.
-ColonLayout read_colon_layout(const std::filesystem::path& dir, const StudyDocument& document);
-
 /// The whole colon along its length: where its segments lie and its anatomical regions.
 struct StudyColon {
   ColonLayout layout;
   ColonAnatomy anatomy;  ///< as StudyView::anatomy
 };
 
-/// read_colon_layout and the anatomy of the same centerlines, centerline.json read once.
+/// The layout of the study in `dir` whose study.json is `document` (its segments with
+/// centerline.json's centerlines) and the anatomy of the same centerlines, without reading the
+/// CT or meshes; centerline.json is read once. Throws as open_study does for centerline.json.
 StudyColon read_study_colon(const std::filesystem::path& dir, const StudyDocument& document);
 
 /// The segment's flat mesh as the renderer takes it (per-vertex "K" and "log_area" overlays).

@@ -29,7 +29,7 @@ export function stripLayout(segments) {
 
 export function rowLayout(segments, rowMm, overlapMm = ROW_OVERLAP_MM) {
   if (!(rowMm > overlapMm)) throw new Error(`a row (${rowMm} mm) must be longer than its overlap`);
-  const pitch = Math.max(...segments.map((s) => s.widthMm)) * (1 + ROW_SPACING);
+  const pitch = rowPitch(segments);
   const pieces = [];
   let row = 0;
   for (const s of segments) {
@@ -47,10 +47,15 @@ export function rowLayout(segments, rowMm, overlapMm = ROW_OVERLAP_MM) {
 // (aspect = width / height): rows × pitch tall and rowMm wide.
 export function rowLengthFor(segments, aspect) {
   const total = segments.reduce((sum, s) => sum + s.heightMm, 0);
-  const pitch = Math.max(...segments.map((s) => s.widthMm)) * (1 + ROW_SPACING);
+  const pitch = rowPitch(segments);
   // rowMm / (rows · pitch) = aspect with rows ≈ total / (rowMm − overlap): solve for rowMm.
   const fit = (ROW_OVERLAP_MM + Math.sqrt(ROW_OVERLAP_MM ** 2 + 4 * aspect * total * pitch)) / 2;
   return Math.min(Math.max(fit, ROW_MM_RANGE[0]), ROW_MM_RANGE[1]);
+}
+
+// From one row's top to the next's: the widest segment and the room for its ruler.
+function rowPitch(segments) {
+  return Math.max(...segments.map((s) => s.widthMm)) * (1 + ROW_SPACING);
 }
 
 // The pieces that show v of segment id (two where consecutive rows overlap).
