@@ -157,4 +157,21 @@ StudyView open_study(const fs::path& dir) {
   return view;
 }
 
+StudyWall read_study_wall(const fs::path& dir) {
+  StudyWall wall;
+  wall.document = read_study_document(dir / "study.json");
+  if (!wall.document.first_flattened())
+    throw InvalidInputError((dir / "study.json").string() + ": no flattened segment");
+  const std::vector<Centerline> all = segment_centerlines(dir, wall.document);
+  wall.colon = colon_of(wall.document, all);
+  for (size_t k = 0; k < wall.document.segments.size(); ++k) {
+    const StudySegmentRecord& s = wall.document.segments[k];
+    if (!s.flattened()) continue;
+    FlatMeshFile flat = read_flat_mesh(dir / s.flat_file);
+    check_rectangle(flat, *s.map, dir / s.flat_file, dir / "study.json");
+    wall.segments.push_back({s.id, all[k], std::move(flat)});
+  }
+  return wall;
+}
+
 }  // namespace colonflat

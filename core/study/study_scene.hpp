@@ -57,6 +57,24 @@ struct StudyColon {
 /// CT or meshes; centerline.json is read once. Throws as open_study does for centerline.json.
 StudyColon read_study_colon(const std::filesystem::path& dir, const StudyDocument& document);
 
+/// A study's wall without its CT: what registering two series of one exam reads.
+struct StudyWall {
+  StudyDocument document;
+  StudyColon colon;
+  /// The flattened segments, rectum → cecum: id, centerline and flat mesh (flat-<id>.ply).
+  struct Segment {
+    int id = 0;
+    Centerline centerline;
+    FlatMeshFile flat;
+  };
+  std::vector<Segment> segments;
+};
+
+/// Reads study.json, centerline.json and every flattened segment's flat mesh of the study in
+/// `dir` (not its CT, so it also reads a study made from a mesh). Throws as open_study does,
+/// except that a study without a CT is read.
+StudyWall read_study_wall(const std::filesystem::path& dir);
+
 /// The segment's flat mesh as the renderer takes it (per-vertex "K" and "log_area" overlays).
 render::FlatMesh render_mesh(const FlatMeshFile& file);
 

@@ -16,11 +16,14 @@
 #include "core/io/nifti.hpp"
 #include "core/phantom/anatomy.hpp"
 #include "core/phantom/phantom.hpp"
+#include "tests/support/naive_correspondence.hpp"
 #include "tests/support/phantom_cache.hpp"
 
 namespace colonflat::phantom {
 namespace {
 using Eigen::Vector3d;
+using testing::centerline_at;
+using testing::naive_errors;
 
 // A scan as the build tree's phantom cache holds it: generated once for all test processes
 // (ctest runs each test in a process of its own), read back here.
@@ -54,48 +57,6 @@ Label label_at(const Scan& p, const Vector3d& lps) {
   const Vector3d ijk = p.labels.geometry().lps_to_index(lps);
   const int64_t i = std::lround(ijk.x()), j = std::lround(ijk.y()), k = std::lround(ijk.z());
   return p.labels.contains(i, j, k) ? Label(p.labels.at(i, j, k)) : kOutsideAir;
-}
-
-// The truth centerline's point at arclength s (linear between its 1 mm samples).
-Vector3d centerline_at(const PhantomTruth& t, double s) {
-  const auto& c = t.centerline;
-  const size_t i = std::min<size_t>(size_t(std::max(s, 0.0)), c.size() - 2);
-  const double f = std::clamp(s - c[i].arclength_mm, 0.0, 1.0);
-  return (1 - f) * c[i].point_lps + f * c[i + 1].point_lps;
-}
-
-// A frame along the truth centerline by parallel transport from its rectum end (each step's
-// smallest rotation between consecutive tangents): the frame a reader of one scan alone has.
-std::vector<Eigen::Matrix3d> transported_frames(const PhantomTruth& t) {
-  const auto& c = t.centerline;
-  std::vector<Eigen::Matrix3d> frames(c.size());
-  Vector3d tangent = (c[1].point_lps - c[0].point_lps).normalized();
-  Vector3d normal = tangent.cross(Vector3d::UnitX()).normalized();
-  for (size_t i = 0; i < c.size(); ++i) {
-    const size_t a = i == 0 ? 0 : i - 1, b = std::min(i + 1, c.size() - 1);
-    const Vector3d next = (c[b].point_lps - c[a].point_lps).normalized();
-    normal = Eigen::Quaterniond::FromTwoVectors(tangent, next) * normal;
-    tangent = next;
-    frames[i].col(0) = tangent;
-    frames[i].col(1) = (normal - normal.dot(tangent) * tangent).normalized();
-    frames[i].col(2) = tangent.cross(frames[i].col(1));
-  }
-  return frames;
-}
-
-// The baseline of issue 16: a polyp's supine offset from the centerline, in the local frame,
-// carried to the same fraction of the prone colon's length. Errors (mm) per polyp.
-std::vector<double> naive_errors(const PhantomTruth& s, const PhantomTruth& p) {
-  const auto fs = transported_frames(s), fp = transported_frames(p);
-  std::vector<double> errors;
-  for (size_t k = 0; k < s.polyps.size(); ++k) {
-    const double ss = s.polyps[k].arclength_mm, sp = ss * p.colon_length_mm / s.colon_length_mm;
-    const Vector3d local =
-        fs[size_t(std::lround(ss))].transpose() * (s.polyps[k].center_lps - centerline_at(s, ss));
-    const Vector3d predicted = centerline_at(p, sp) + fp[size_t(std::lround(sp))] * local;
-    errors.push_back((predicted - p.polyps[k].center_lps).norm());
-  }
-  return errors;
 }
 
 double median(std::vector<double> v) {

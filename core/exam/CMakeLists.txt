@@ -1,0 +1,1 @@
+colonflat_stage(exam PUBLIC colonflat_study)
