@@ -48,6 +48,10 @@ foreach(dir ${SERVER_DIRS})
     endif()
   endif()
 endforeach()
+# Registration of the phantom's supine and prone scans: flattens both (the study cache), so an
+# integration test, apart from the exam stage's unit tests.
+colonflat_test_binary(test_exam_pairs ${CMAKE_CURRENT_SOURCE_DIR}/core/exam/pairs integration
+  colonflat_exam colonflat_phantom DCMTK::DCMTK ZLIB::ZLIB)
 colonflat_test_binary(test_deploy ${CMAKE_CURRENT_SOURCE_DIR}/deploy unit)
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/CMakeLists.txt)
