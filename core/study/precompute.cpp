@@ -29,6 +29,7 @@ StudyCtInput ct_input(const Volume& ct, VolumeFormat format) {
   in.study_instance_uid = m.study_instance_uid;
   in.series_instance_uid = m.series_instance_uid;
   in.frame_of_reference_uid = m.frame_of_reference_uid;
+  in.patient_position = m.patient_position;
   return in;
 }
 

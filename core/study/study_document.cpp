@@ -182,6 +182,8 @@ StudyInput read_input(const Node& n) {
   ct.study_instance_uid = n.string("study_instance_uid");
   ct.series_instance_uid = n.string("series_instance_uid");
   ct.frame_of_reference_uid = n.string("frame_of_reference_uid");
+  // Added to schema 1 later: absent in older files, where the position is unknown.
+  if (n.find("patient_position")) ct.patient_position = n.string("patient_position");
   return ct;
 }
 
@@ -326,7 +328,7 @@ json input_json(const StudyInput& input) {
             {"vertices", mesh->vertices},
             {"faces", mesh->faces}};
   const auto& ct = std::get<StudyCtInput>(input);
-  return {{"format", to_string(ct.format)},
+  json out = {{"format", to_string(ct.format)},
           {"volume", geometry_json(ct.volume)},
           {"modality", ct.modality},
           {"study_description", ct.study_description},
@@ -334,6 +336,10 @@ json input_json(const StudyInput& input) {
           {"study_instance_uid", ct.study_instance_uid},
           {"series_instance_uid", ct.series_instance_uid},
           {"frame_of_reference_uid", ct.frame_of_reference_uid}};
+  // Written only when known: absent reads as unknown, so an input without it (NIfTI) writes
+  // the same file as before the field existed.
+  if (!ct.patient_position.empty()) out["patient_position"] = ct.patient_position;
+  return out;
 }
 
 json handles_json(const std::vector<RemovedHandle>& handles) {
@@ -406,6 +412,15 @@ json segment_json(const StudySegmentRecord& s) {
 }  // namespace
 
 // --- StudyDocument -------------------------------------------------------------------------
+
+std::string patient_position_name(const std::string& dicom_position) {
+  static const std::map<std::string, std::string> names = {
+      {"HFS", "supine"},          {"FFS", "supine"},          {"HFP", "prone"},
+      {"FFP", "prone"},           {"HFDL", "decubitus left"}, {"FFDL", "decubitus left"},
+      {"HFDR", "decubitus right"}, {"FFDR", "decubitus right"}};
+  const auto it = names.find(dicom_position);
+  return it == names.end() ? std::string() : it->second;
+}
 
 const StudyCtInput* StudyDocument::ct_input() const { return std::get_if<StudyCtInput>(&input); }
 

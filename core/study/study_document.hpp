@@ -41,7 +41,16 @@ struct StudyCtInput {
   std::string modality = "CT";
   std::string study_description, series_description;
   std::string study_instance_uid, series_instance_uid, frame_of_reference_uid;
+  /// DICOM PatientPosition (0018,5100), "HFS", "HFP", …: which scan of an exam this series is;
+  /// "" when unknown (a NIfTI input, or a file written before the field existed): then the
+  /// key is absent from study.json.
+  std::string patient_position;
 };
+
+/// The posture a DICOM PatientPosition names, for readers: "supine" (HFS, FFS), "prone" (HFP,
+/// FFP), "decubitus left" (HFDL, FFDL), "decubitus right" (HFDR, FFDR); "" for "" or any other
+/// code (head or feet first does not change which wall is dependent, so it is not named).
+[[nodiscard]] std::string patient_position_name(const std::string& dicom_position);
 
 /// A study made from a lumen mesh of another tool (run_flatten_mesh): no CT. "format": "mesh".
 struct StudyMeshInput {

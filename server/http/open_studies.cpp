@@ -161,6 +161,10 @@ json OpenStudies::summary(const std::string& id) {
     for (const char* key : {"input", "colon_length_mm", "rectangle", "distortion", "segments",
                             "genus_before", "genus_after", "timings_s", "warnings"})
       if (study.contains(key)) summary[key] = study[key];
+    // Which scan of its exam the series is: DICOM PatientPosition and the posture it names.
+    const StudyCtInput* ct = document.ct_input();
+    summary["position"] = ct ? ct->patient_position : std::string();
+    summary["position_name"] = patient_position_name(summary["position"]);
     const StudyColon colon = read_study_colon(store_.study_dir(id), document);
     summary["layout"] = layout_json(id, colon.layout);
     summary["coverage"] = colon.layout.coverage();

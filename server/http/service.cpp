@@ -42,6 +42,7 @@ struct Service::Impl {
     mount_annotation_routes(http, ctx);
     mount_report_routes(http, ctx);
     mount_dicomweb_routes(http, ctx);
+    mount_exam_routes(http, ctx);
     mount_viewer();
   }
 

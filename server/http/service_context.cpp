@@ -59,8 +59,11 @@ ServiceContext::ServiceContext(ServiceConfig c)
       access{config.read_tokens, config.write_tokens},
       render_gate(config.render_slots, config.render_queue),
       studies(store, open_study_options(config)),
-      jobs(store, config.job_workers,
-           [this](const StudyRecord& r, const ProgressFn& p) { run_study_job(r, p); }),
+      exams(store, studies),
+      jobs(
+          store, config.job_workers,
+          [this](const StudyRecord& r, const ProgressFn& p) { run_study_job(r, p); }, {},
+          [this](const std::string& id) { exams.study_ready(id); }),
       exports(
           1,
           [this](const ExportRecord& job, const ProgressFn& p) { return run_export_job(job, p); },
@@ -68,6 +71,7 @@ ServiceContext::ServiceContext(ServiceConfig c)
 
 void ServiceContext::recover() {
   for (const auto& id : store.recover()) jobs.enqueue(id);
+  exams.recover();
 }
 
 json ServiceContext::record(const StudyRecord& r) {
@@ -82,10 +86,14 @@ json ServiceContext::record(const StudyRecord& r) {
             {"url", "/api/v1/studies/" + r.id},
             {"iiif", "/iiif/3/" + r.id + "/info.json"}};
   if (r.status == StudyStatus::kReady) j.update(studies.summary(r.id));
+  // The exam the series belongs to (its StudyInstanceUID's), null when it has none.
+  const std::string uid = j.contains("input") ? j["input"].value("study_instance_uid", "") : "";
+  j["exam"] = uid.empty() ? json(nullptr) : json(exam_id_of(uid));
   return j;
 }
 
 void ServiceContext::forget(const std::string& id) {
+  exams.forget(id);
   studies.forget(id);
   tiles.erase_prefix(id + "/");
 }

@@ -1,6 +1,6 @@
 #pragma once
 // What every route of the service works with: the configuration, the store, the study and export
-// jobs, the open studies, the render gate, the tile cache and the metrics. Routes (server/http/
+// jobs, the open studies, the exams and their registrations, the render gate, the tile cache and the metrics. Routes (server/http/
 // routes/) only translate HTTP to calls on these and on core/.
 #include <map>
 #include <nlohmann/json.hpp>
@@ -9,6 +9,7 @@
 #include "core/study/findings_report.hpp"
 #include "server/dicomweb/dicomweb_client.hpp"
 #include "server/http/access.hpp"
+#include "server/http/exam_registrations.hpp"
 #include "server/http/metrics.hpp"
 #include "server/http/open_studies.hpp"
 #include "server/http/render_gate.hpp"
@@ -34,14 +35,17 @@ struct ServiceContext {
   AccessPolicy access;
   RenderGate render_gate;  // every draw passes it; encoding and I/O stay outside
   OpenStudies studies;
+  ExamRegistrations exams;  // before the jobs: a study that becomes ready queues its pairs here
   JobRunner jobs;
   ExportJobs exports;
 
-  /// Queues the studies a restart left queued or interrupted.
+  /// Queues the studies a restart left queued or interrupted, and the exams' missing
+  /// registrations.
   void recover();
   /// A study record as the API shows it: with study.json's summary when ready.
   nlohmann::json record(const StudyRecord& r);
-  /// Drops what the service keeps of a study that changes or goes: its open state and tiles.
+  /// Drops what the service keeps of a study that changes or goes: its open state, tiles and
+  /// registrations.
   void forget(const std::string& id);
   /// The study's findings report from its stored annotations (with their ids) and the open
   /// study's layout: what the report resource, the SC page and the SR all show.

@@ -16,8 +16,8 @@ struct Interrupted {
 
 }  // namespace
 
-JobRunner::JobRunner(StudyStore& store, int workers, Job job, Hook hook)
-    : store_(store), job_(std::move(job)), hook_(std::move(hook)) {
+JobRunner::JobRunner(StudyStore& store, int workers, Job job, Hook hook, Ready ready)
+    : store_(store), job_(std::move(job)), hook_(std::move(hook)), ready_(std::move(ready)) {
   for (int i = 0; i < std::max(1, workers); ++i) workers_.emplace_back([this] { work(); });
 }
 
@@ -138,7 +138,10 @@ void JobRunner::run(const std::string& id) {
   try {
     job_(*record, progress);
     if (hook_) hook_("before ready", id);
-    if (!store_.set_ready(id)) discard_output(id);
+    if (!store_.set_ready(id))
+      discard_output(id);
+    else if (ready_)
+      ready_(id);
   } catch (const Interrupted& i) {
     if (!(i.shutdown && store_.requeue(id))) discard_output(id);  // a shutdown runs it again
   } catch (const Error& e) {

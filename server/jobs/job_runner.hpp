@@ -31,9 +31,12 @@ class JobRunner {
   /// wait" (the mutex held, the wake-up condition just found false), and at "before notify"
   /// whenever a change is about to be announced.
   using Hook = std::function<void(std::string_view point, const std::string& id)>;
+  /// Called on the worker once a study has become ready (its state written): what follows a
+  /// flattening (an exam's registrations) starts there. It must not throw.
+  using Ready = std::function<void(const std::string& id)>;
 
   /// Starts `workers` threads (at least 1) that run `job` on queued studies.
-  JobRunner(StudyStore& store, int workers, Job job, Hook hook = {});
+  JobRunner(StudyStore& store, int workers, Job job, Hook hook = {}, Ready ready = {});
   /// Stops taking jobs, interrupts the running ones (they go back to queued in the store, to run
   /// again after a restart) and joins the workers.
   ~JobRunner();
@@ -63,6 +66,7 @@ class JobRunner {
   StudyStore& store_;
   Job job_;
   Hook hook_;
+  Ready ready_;
   mutable std::mutex mutex_;
   std::condition_variable wake_, change_;
   std::deque<std::string> queue_;

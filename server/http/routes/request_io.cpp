@@ -24,6 +24,21 @@ double number_param(const httplib::Request& req, const char* name) {
   return v;
 }
 
+int integer_param(const httplib::Request& req, const char* name, int min, int max) {
+  const double v = number_param(req, name);
+  if (v != std::floor(v) || v < min || v > max)
+    throw InvalidInputError(std::string("query parameter '") + name + "' must be a whole number " +
+                            std::to_string(min) + " … " + std::to_string(max) + ", not '" +
+                            req.get_param_value(name) + "'");
+  return int(v);
+}
+
+std::string text_param(const httplib::Request& req, const char* name) {
+  if (!req.has_param(name) || req.get_param_value(name).empty())
+    throw InvalidInputError(std::string("missing query parameter '") + name + "'");
+  return req.get_param_value(name);
+}
+
 double number_param_or(const httplib::Request& req, const char* name, double fallback) {
   return req.has_param(name) ? number_param(req, name) : fallback;
 }

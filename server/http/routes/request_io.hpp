@@ -14,6 +14,11 @@ namespace colonflat::server {
 
 /// The query parameter `name` as a finite number; InvalidInputError when missing or malformed.
 double number_param(const httplib::Request& req, const char* name);
+/// The query parameter `name` as a whole number in [min, max]; InvalidInputError when missing,
+/// malformed or out of range.
+int integer_param(const httplib::Request& req, const char* name, int min, int max);
+/// The query parameter `name`; InvalidInputError when missing or empty.
+std::string text_param(const httplib::Request& req, const char* name);
 /// number_param, or `fallback` when the parameter is absent.
 double number_param_or(const httplib::Request& req, const char* name, double fallback);
 /// The query parameter `name`, or `fallback` when absent.

@@ -26,6 +26,9 @@ void mount_view_routes(httplib::Server& http, ServiceContext& c);
 void mount_annotation_routes(httplib::Server& http, ServiceContext& c);
 /// The findings report: the typed report (findings, C-RADS, what is not shown) as JSON.
 void mount_report_routes(httplib::Server& http, ServiceContext& c);
+/// Exams: the series of one StudyInstanceUID, their pairs' registrations (with events) and the
+/// corresponding point of another series.
+void mount_exam_routes(httplib::Server& http, ServiceContext& c);
 /// The PACS: exports as jobs (with events) and series search on a configured DICOMweb server.
 void mount_dicomweb_routes(httplib::Server& http, ServiceContext& c);
 

@@ -228,6 +228,27 @@ TEST(StudyDocument, OldFileWithOnlyTheFormatTagReads) {
   EXPECT_EQ(to_json(doc)["rectangle_segment_id"], 1);
 }
 
+// PatientPosition came later to schema 1: a file without it reads as unknown (""), a known one
+// is written and read back, and the posture each DICOM code names is what the API shows.
+TEST(StudyDocument, PatientPositionIsOptionalAndNamed) {
+  testing::TempDir tmp;
+  StudyDocument doc = read_study_document(write_text(tmp, old_study_json().dump()));
+  EXPECT_EQ(doc.ct_input()->patient_position, "");
+  EXPECT_FALSE(to_json(doc)["input"].contains("patient_position"));
+  std::get<StudyCtInput>(doc.input).patient_position = "HFP";
+  write_study_document(tmp / "study.json", doc);
+  EXPECT_EQ(read_study_document(tmp / "study.json").ct_input()->patient_position, "HFP");
+  json mistyped = old_study_json();
+  mistyped["input"]["patient_position"] = 3;
+  expect_mentions(refusal(write_text(tmp, mistyped.dump())), {"input.patient_position", "string"});
+  using Names = std::initializer_list<std::pair<const char*, const char*>>;
+  for (const auto& [code, name] :
+       Names{{"HFS", "supine"}, {"FFS", "supine"}, {"HFP", "prone"}, {"FFP", "prone"},
+        {"HFDL", "decubitus left"}, {"FFDL", "decubitus left"}, {"HFDR", "decubitus right"},
+        {"FFDR", "decubitus right"}, {"", ""}, {"AFDR", ""}})
+    EXPECT_EQ(patient_position_name(code), name) << code;
+}
+
 TEST(StudyDocument, UnknownKeysAreIgnored) {
   testing::TempDir tmp;
   json j = old_study_json();

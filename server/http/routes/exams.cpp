@@ -1,0 +1,142 @@
+// Exams: the series of one CT colonography (the ready studies sharing a StudyInstanceUID), the
+// registration of each pair of them, and the point of one series that corresponds to a point of
+// another.
+#include "core/common/errors.hpp"
+#include "core/exam/series_registration.hpp"
+#include "core/study/linked_views.hpp"
+#include "core/study/study_document.hpp"
+#include "server/http/routes/request_io.hpp"
+#include "server/http/routes/routes.hpp"
+
+namespace colonflat::server {
+using nlohmann::json;
+
+namespace {
+
+constexpr const char* kExamRoute = R"(/api/v1/exams/([0-9a-f]{16}))";
+
+json registration_json(const SeriesPair& pair, const std::optional<RegistrationRecord>& r) {
+  // No record yet: the series has just become ready and its pairs are being queued.
+  const bool done = r && r->status == RegistrationStatus::kDone;
+  return {{"a", pair.a},
+          {"b", pair.b},
+          {"status", r ? to_string(r->status) : "queued"},
+          {"stage", r ? r->stage : ""},
+          {"progress", r ? r->progress : 0.0},
+          {"steps", done ? r->steps : json::array()},
+          {"error", r ? r->error : json(nullptr)},
+          {"updated_ms", r ? r->updated_ms : 0}};
+}
+
+// registering while any pair is queued or running, else failed if any failed, else ready.
+std::string exam_status(const json& registrations) {
+  bool failed = false;
+  for (const json& r : registrations) {
+    if (r["status"] == "queued" || r["status"] == "running") return "registering";
+    failed = failed || r["status"] == "failed";
+  }
+  return failed ? "failed" : "ready";
+}
+
+json exam_json(ServiceContext& c, const Exam& e) {
+  json series = json::array(), registrations = json::array();
+  for (const ExamSeries& s : e.series)
+    series.push_back({{"id", s.id},
+                      {"position", s.position},
+                      {"position_name", patient_position_name(s.position)},
+                      {"series_description", s.series_description},
+                      {"status", "ready"},  // a series joins its exam once it is ready
+                      {"url", "/api/v1/studies/" + s.id}});
+  for (const SeriesPair& pair : e.pairs())
+    registrations.push_back(registration_json(pair, c.exams.state(pair)));
+  return {{"id", e.id},
+          {"study_instance_uid", e.study_instance_uid},
+          {"url", std::string("/api/v1/exams/") + e.id},
+          {"status", exam_status(registrations)},
+          {"series", series},
+          {"registrations", registrations}};
+}
+
+// The series a correspond request maps to: `to`, or the only other series of the exam.
+std::string target_series(const Exam& e, const std::string& from, const httplib::Request& req) {
+  if (req.has_param("to")) {
+    const std::string to = e.series_named(text_param(req, "to")).id;
+    if (to == from) throw InvalidInputError("'to' and 'from' name the same series '" + to + "'");
+    return to;
+  }
+  if (e.series.size() != 2)
+    throw InvalidInputError("exam '" + e.id + "' has " + std::to_string(e.series.size()) +
+                            " series: name the one to map to with 'to'");
+  return e.series[0].id == from ? e.series[1].id : e.series[0].id;
+}
+
+// GET …/correspond?from=&segment=&u=&v=[&to=]: where the point (segment, u, v) of series `from`
+// lies on the other series, with the radius it lies within and its wall position there.
+json correspond_json(ServiceContext& c, const Exam& e, const httplib::Request& req) {
+  const std::string from = e.series_named(text_param(req, "from")).id;
+  const std::string to = target_series(e, from, req);
+  const exam::SeriesPoint point{integer_param(req, "segment", 0, 9999), number_param(req, "u"),
+                                number_param(req, "v")};
+  const SeriesPair pair = e.pair_of(from, to);
+  const auto registration = c.exams.registration(pair);
+  exam::CorrespondingPoint q;
+  try {
+    q = pair.a == from ? registration->a_to_b(point) : registration->b_to_a(point);
+  } catch (const InvalidInputError& e) {  // the point: core names what, the series is where
+    throw InvalidInputError("series '" + from + "': " + e.what());
+  }
+  json j = {{"exam", e.id},
+            {"from", from},
+            {"series", to},
+            {"colon_mm", q.colon_mm},
+            {"uncertainty_mm", q.uncertainty_mm},
+            {"visible", q.point.has_value()},  // false: the wall lies in the other's gap
+            {"segment", nullptr},
+            {"u", nullptr},
+            {"v", nullptr},
+            {"position_lps", nullptr}};
+  if (!q.point) return j;
+  j["segment"] = q.point->segment;
+  j["u"] = q.point->u_mm;
+  j["v"] = q.point->v_mm;
+  const auto other = c.studies.get(to);
+  if (const auto wall = other->segment(q.point->segment).view->locator->at_uv(q.point->u_mm,
+                                                                                q.point->v_mm))
+    j["position_lps"] = wall_point_json(*wall)["position_lps"];
+  return j;
+}
+
+}  // namespace
+
+void mount_exam_routes(httplib::Server& http, ServiceContext& c) {
+  const std::string exam = kExamRoute;
+  http.Get("/api/v1/exams", [&c](const httplib::Request&, httplib::Response& res) {
+    json list = json::array();
+    for (const Exam& e : c.exams.list()) list.push_back(exam_json(c, e));
+    send_json(res, {{"exams", list}});
+  });
+  http.Get(exam, [&c](const httplib::Request& req, httplib::Response& res) {
+    send_json(res, exam_json(c, c.exams.get(req.matches[1])));
+  });
+  http.Get(exam + "/correspond", [&c](const httplib::Request& req, httplib::Response& res) {
+    send_json(res, correspond_json(c, c.exams.get(req.matches[1]), req));
+  });
+  // One event (named by the exam's status) per change, until no registration is pending.
+  http.Get(exam + "/events", [&c](const httplib::Request& req, httplib::Response& res) {
+    const std::string id = req.matches[1];
+    (void)c.exams.get(id);  // NotFound before the stream starts
+    send_event_stream(
+        res,
+        [&c, id] {
+          try {
+            return exam_json(c, c.exams.get(id));
+          } catch (const NotFound&) {
+            return json();  // its series went: the stream ends
+          }
+        },
+        [](const json& e) { return e["status"] != "registering"; },
+        [&c] { return c.exams.version(); }, [&c](uint64_t since) { c.exams.wait_for_change(since); });
+  });
+}
+
+}  // namespace colonflat::server
