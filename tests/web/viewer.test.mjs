@@ -131,16 +131,19 @@ async function eventually(condition, what, seconds = 60) {
 }
 
 // The screen point half way between the two cut lines of a row (of a segment): on the wall, in
-// the middle of the row's length as far as it is on screen.
-async function rowCentre(page, { segment = 1, row } = {}) {
-  const selector = `#flat-view .cut-line[data-segment="${segment}"]` +
+// the middle of the row's length and width as far as they are on screen (of the flat view
+// `view`; a row may be taller than a short view).
+async function rowCentre(page, { segment = 1, row, view = '#flat-view' } = {}) {
+  const selector = `${view} .cut-line[data-segment="${segment}"]` +
                    (row === undefined ? '' : `[data-row="${row}"]`);
   const lines = page.locator(selector);
   await eventually(async () => await lines.count() >= 2, `the cut lines of ${selector}`);
   const [a, b] = [await lines.nth(0).boundingBox(), await lines.nth(1).boundingBox()];
-  const flat = await page.locator('#flat-view').boundingBox();
+  const flat = await page.locator(view).boundingBox();
   const left = Math.max(a.x, flat.x), right = Math.min(a.x + a.width, flat.x + flat.width);
-  return { x: (left + right) / 2, y: (a.y + b.y) / 2 };
+  const top = Math.max(Math.min(a.y, b.y), flat.y);
+  const bottom = Math.min(Math.max(a.y, b.y), flat.y + flat.height);
+  return { x: (left + right) / 2, y: (top + bottom) / 2 };
 }
 
 async function imageLoaded(page, selector) {
@@ -530,5 +533,105 @@ describe('a collapsed colon in the viewer', { timeout: 900000 }, () => {
 
   it('logged no console errors', () => {
     assert.deepEqual(consoleErrors.filter((e) => !/status of 401/.test(e)), []);
+  });
+});
+
+// An exam: the supine and prone scans of one phantom patient (one StudyInstanceUID) flattened
+// and registered by the server; the viewer shows them one above the other, a finding marked on
+// the supine image appears on the prone one as the predicted region the server computes, and a
+// click on either puts the linked cursor on the other.
+describe('an exam in the viewer: supine above prone', { timeout: 900000 }, () => {
+  let work, server, base, browser, page, examId, supine, prone;
+  const consoleErrors = [];
+
+  before(async () => {
+    fs.mkdirSync(output, { recursive: true });
+    work = fs.mkdtempSync(path.join(os.tmpdir(), 'colonflat-web-exam-'));
+    for (const position of ['supine', 'prone']) {
+      const phantom = spawnSync(cli, ['phantom', '--out', path.join(work, position), '--size',
+                                      'small', '--position', position], { stdio: 'ignore' });
+      assert.equal(phantom.status, 0, `colonflat phantom --position ${position} failed`);
+    }
+    ({ server, base } = await startServer(work));
+    supine = await createStudy(base, 'supine/dicom');
+    prone = await createStudy(base, 'prone/dicom');
+    await waitStatus(base, supine, ['ready']);
+    examId = (await waitStatus(base, prone, ['ready'])).exam;
+    await eventually(async () => {
+      const exam = (await api(base, `/api/v1/exams/${examId}`)).body;
+      assert.notEqual(exam.status, 'failed', JSON.stringify(exam));
+      return exam.status === 'ready';
+    }, 'the exam is registered', 300);
+    browser = await chromium.launch({ executablePath: '/usr/bin/chromium', headless: true,
+                                      args: CHROMIUM_FLAGS });
+    page = await browser.newPage({ viewport: { width: 1280, height: 720 } });
+    page.on('console', (m) => { if (m.type() === 'error') consoleErrors.push(m.text()); });
+    page.on('pageerror', (e) => consoleErrors.push(String(e)));
+  });
+
+  after(async () => {
+    if (browser) await browser.close();
+    if (server) await stopServer(server);
+    if (work) fs.rmSync(work, { recursive: true, force: true });
+  });
+
+  it('lists the exam and opens its two series one above the other', async () => {
+    await page.goto(base + '/');
+    const link = page.locator(`#exams tr[data-id="${examId}"] a`);
+    await link.waitFor();
+    assert.match(await link.innerText(), /supine \+ prone/);
+    assert.match(await page.locator(`#exams tr[data-id="${examId}"]`).innerText(), /registered/);
+    await link.click();
+    for (const view of ['#exam-view-0', '#exam-view-1'])
+      await eventually(async () => await page.locator(`${view} .cut-line`).count() >= 2,
+                       `${view} is laid out`);
+    assert.equal(await page.locator('#exam-name-0').innerText(), 'SUPINE');  // h2: upper case
+    assert.equal(await page.locator('#exam-name-1').innerText(), 'PRONE');
+    const [top, bottom] = [await page.locator('#exam-view-0').boundingBox(),
+                           await page.locator('#exam-view-1').boundingBox()];
+    assert.ok(top.y + top.height <= bottom.y + 1, 'supine above prone');
+    await eventually(async () => await drawnFraction(page, '#exam-view-0 .openseadragon-canvas canvas') > 0.2 &&
+                                 await drawnFraction(page, '#exam-view-1 .openseadragon-canvas canvas') > 0.2,
+                     'both colons are drawn');
+    await page.screenshot({ path: path.join(output, '20-exam.png') });
+  });
+
+  it('places a finding on the supine image and shows its predicted region on the prone image', async () => {
+    await page.locator('[data-exam-tool="mark"]').click();
+    const at = await rowCentre(page, { row: 0, view: '#exam-view-0' });
+    await page.mouse.click(at.x, at.y);
+    await eventually(async () => (await api(base, `/api/v1/studies/${supine}/annotations`))
+      .body.annotations.length === 1, 'the finding was stored on the supine series');
+    const [finding] = (await api(base, `/api/v1/studies/${supine}/annotations`)).body.annotations;
+    const q = (await api(base, `/api/v1/exams/${examId}/correspond?from=${supine}` +
+                               `&segment=${finding.segment}&u=${finding.u}&v=${finding.v}`)).body;
+    assert.ok(q.visible, JSON.stringify(q));
+    const region = page.locator(`#exam-view-1 .predicted[data-key="predicted-${finding.id}"]`).first();
+    await region.waitFor();
+    assert.equal(Number(await region.getAttribute('data-segment')), q.segment);
+    // In view (the prone view went to it), round, and about the size of the uncertainty there.
+    const inView = async () => {
+      const [box, view] = [await region.boundingBox(), await page.locator('#exam-view-1').boundingBox()];
+      return box && box.width > 4 && Math.abs(box.width - box.height) < 2 &&
+             box.x + box.width / 2 >= view.x && box.x + box.width / 2 <= view.x + view.width &&
+             box.y + box.height / 2 >= view.y && box.y + box.height / 2 <= view.y + view.height;
+    };
+    await eventually(inView, 'the predicted region is shown on the prone image');
+    assert.match(await page.locator('#exam-status').innerText(),
+                 new RegExp(`prone: ${(q.colon_mm / 10).toFixed(1)} cm .* within ${q.uncertainty_mm.toFixed(1)} mm`));
+    await page.screenshot({ path: path.join(output, '21-exam-predicted-region.png') });
+  });
+
+  it('links the cursors: a click on the prone image marks the same wall on the supine image', async () => {
+    await page.locator('[data-exam-tool="inspect"]').click();
+    const at = await rowCentre(page, { row: 0, view: '#exam-view-1' });
+    await page.mouse.click(at.x, at.y);
+    await page.locator('#exam-view-1 .marker[data-key="cursor"]').first().waitFor();
+    await page.locator('#exam-view-0 .predicted.cursor[data-key="cursor"]').first().waitFor();
+    assert.match(await page.locator('#exam-status').innerText(), /^supine: /);
+  });
+
+  it('logged no console errors', () => {
+    assert.deepEqual(consoleErrors, []);
   });
 });

@@ -2,6 +2,7 @@
 // keyboard. Everything it shows comes from the server's public API.
 import { getJson, setToken, studyPath, token } from './api.js';
 import { Findings } from './findings.js';
+import { ExamView, showExams } from './exam.js';
 import { FlatView } from './flat-view.js';
 import { LinkedViews } from './linked-views.js';
 import { keepListFresh, setUpUploads, showStudies, stopFollowing } from './studies.js';
@@ -24,6 +25,13 @@ const flat = new FlatView(document.getElementById('flat-view'), document.getElem
 const views = new LinkedViews(flat, (point) => flat.mark('cursor', point, 'marker'), showError);
 const findings = new Findings(flat, (point) => inspect(point), showError);
 flat.onViewChange = (segment) => highlightSegment(segment);
+const exam = new ExamView(showError);
+
+// Shows one page: 'list-page', 'study-page' or 'exam-page'.
+function showPage(id) {
+  for (const page of ['list-page', 'study-page', 'exam-page'])
+    document.getElementById(page).hidden = page !== id;
+}
 
 // A colon point { segment, u, v }: the cursor there and the linked views of it.
 function inspect(point) {
@@ -71,8 +79,7 @@ flat.onClick = async (point) => {
 
 async function openStudy(id) {
   stopFollowing();
-  document.getElementById('list-page').hidden = true;
-  document.getElementById('study-page').hidden = false;
+  showPage('study-page');
   try {
     const study = await getJson(studyPath(id));
     const input = study.input || {};
@@ -133,17 +140,29 @@ function highlightSegment(id) {
 }
 
 function openList() {
-  document.getElementById('study-page').hidden = true;
-  document.getElementById('list-page').hidden = false;
+  showPage('list-page');
   document.getElementById('study-title').textContent = '';
   showStudies(showError);
-  keepListFresh(showError);
+  showExams(showError);
+  keepListFresh(showError, () => showExams(showError));
+}
+
+async function openExam(id) {
+  stopFollowing();
+  showPage('exam-page');
+  try {
+    await exam.open(id);
+  } catch (e) {
+    showError(e);
+  }
 }
 
 function route() {
   clearError();
-  const match = location.hash.match(/^#\/study\/([0-9a-f]{16})$/);
-  if (match) openStudy(match[1]);
+  const study = location.hash.match(/^#\/study\/([0-9a-f]{16})$/);
+  const examMatch = location.hash.match(/^#\/exam\/([0-9a-f]{16})$/);
+  if (study) openStudy(study[1]);
+  else if (examMatch) openExam(examMatch[1]);
   else openList();
 }
 

@@ -214,9 +214,11 @@ export class FlatView {
 
   // A marker (an element of `className`) at a colon point; the same key moves it. It shows in
   // every piece that draws the point (two where rows overlap) and twice near the cut (once in
-  // the overlap band).
-  mark(key, point, className) {
-    this.marks.set(key, { point, className, elements: this.marks.get(key)?.elements || [] });
+  // the overlap band). With `radiusMm` (of the flattened image) it is a region: the element
+  // covers the square of that half-width around the point (a circle by CSS), scaled with zoom.
+  mark(key, point, className, radiusMm = 0) {
+    this.marks.set(key, { point, className, radiusMm,
+                          elements: this.marks.get(key)?.elements || [] });
     this.placeMark(key);
   }
 
@@ -239,11 +241,21 @@ export class FlatView {
         element.className = mark.className;
         element.dataset.key = key;
         element.dataset.segment = segment;
-        this.viewer.addOverlay({ element, location: this.worldOf(piece, at, v),
-                                 placement: OpenSeadragon.Placement.CENTER });
+        this.viewer.addOverlay(mark.radiusMm
+          ? { element, location: this.regionAround(piece, at, v, mark.radiusMm),
+              rotationMode: OpenSeadragon.OverlayRotationMode.BOUNDING_BOX }
+          : { element, location: this.worldOf(piece, at, v),
+              placement: OpenSeadragon.Placement.CENTER });
         mark.elements.push(element);
       }
     }
+  }
+
+  // The world square of half-width `radiusMm` (flat mm) around a colon point drawn in `piece`.
+  regionAround(piece, u, v, radiusMm) {
+    const a = this.worldOf(piece, u - radiusMm, v - radiusMm);
+    const b = this.worldOf(piece, u + radiusMm, v + radiusMm);
+    return new OpenSeadragon.Rect(a.x, a.y, b.x - a.x, b.y - a.y);
   }
 
   // The other u at which the image shows the wall point at u, or null: u ± W inside image_u_mm.

@@ -98,10 +98,13 @@ export function stopFollowing() {
 }
 
 // Studies also arrive from other readers, uploads elsewhere and PACS integrations: the list
-// refreshes itself while it is shown.
-export function keepListFresh(onError, seconds = 3) {
+// refreshes itself while it is shown, and so does what `also` draws beside it (the exams).
+export function keepListFresh(onError, also = () => {}, seconds = 3) {
   clearInterval(refresh);
-  refresh = setInterval(() => showStudies(onError), seconds * 1000);
+  refresh = setInterval(() => {
+    showStudies(onError);
+    also();
+  }, seconds * 1000);
 }
 
 export async function showStudies(onError) {

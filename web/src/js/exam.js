@@ -1,0 +1,136 @@
+// Exams: the list of exams (the series of one CT colonography, with their registration's state)
+// and the exam page, two series' flattened colons one above the other. A click on either puts
+// the cursor there and, on the other, the region where the same wall lies (the server's
+// correspond: a circle of its uncertainty radius); a finding marked on one is saved on that
+// series and its predicted region stays shown on the other, for the reader to confirm there.
+import { getJson, sendJson, studyPath } from './api.js';
+import { FlatView } from './flat-view.js';
+
+const examPath = (id, rest = '') => `/api/v1/exams/${id}${rest}`;
+const cm = (mm) => (mm / 10).toFixed(1);
+
+function seriesName(series) {
+  return series.position_name || series.position || series.series_description || series.id;
+}
+
+function registrationText(exam) {
+  const r = exam.registrations[0];
+  if (!r) return 'one series: nothing to register';
+  if (r.status === 'done') return `registered · ${r.steps.map((s) => `${s.name} ${s.residual_mm.toFixed(1)} mm`).join(' · ')}`;
+  if (r.status === 'failed') return `registration failed: ${r.error?.detail || ''}`;
+  return `registering: ${r.stage || r.status} ${Math.round(100 * (r.progress || 0))} %`;
+}
+
+// The exams on the list page, each with its series' positions and a link when it has two.
+export async function showExams(onError) {
+  const body = document.querySelector('#exams tbody');
+  try {
+    const { exams } = await getJson('/api/v1/exams');
+    body.replaceChildren(...exams.map((exam) => {
+      const tr = document.createElement('tr');
+      tr.dataset.id = exam.id;
+      const name = document.createElement('td');
+      const label = exam.series.map(seriesName).join(' + ');
+      if (exam.series.length >= 2) {
+        const link = document.createElement('a');
+        link.href = `#/exam/${exam.id}`;
+        link.textContent = label;
+        name.append(link);
+      } else {
+        name.textContent = label;
+      }
+      const state = document.createElement('td');
+      state.textContent = registrationText(exam);
+      tr.append(name, state);
+      return tr;
+    }));
+    document.getElementById('no-exams').hidden = exams.length > 0;
+  } catch (e) {
+    onError(e);
+  }
+}
+
+export class ExamView {
+  constructor(onError) {
+    this.onError = onError;
+    this.tool = 'inspect';
+    this.views = [0, 1].map((k) => {
+      const view = new FlatView(document.getElementById(`exam-view-${k}`),
+                                document.getElementById(`exam-ruler-${k}`),
+                                document.getElementById(`exam-scale-${k}`));
+      view.onClick = (point) => this.clicked(k, point).catch(onError);
+      return view;
+    });
+    document.querySelectorAll('[data-exam-tool]').forEach((b) =>
+      b.addEventListener('click', () => this.setTool(b.dataset.examTool)));
+    this.status = document.getElementById('exam-status');
+  }
+
+  setTool(name) {
+    this.tool = name;
+    document.querySelectorAll('[data-exam-tool]').forEach((b) =>
+      b.classList.toggle('on', b.dataset.examTool === name));
+  }
+
+  // Opens the exam's first two series (oldest first: the pair the server registered).
+  async open(examId) {
+    this.exam = await getJson(examPath(examId));
+    if (this.exam.series.length < 2) throw new Error('this exam has one series: nothing to compare');
+    this.series = this.exam.series.slice(0, 2);
+    this.status.textContent = registrationText(this.exam);
+    await Promise.all(this.series.map(async (series, k) => {
+      const study = await getJson(studyPath(series.id));
+      document.getElementById(`exam-name-${k}`).textContent = seriesName(series);
+      for (const key of [...this.views[k].marks.keys()]) this.views[k].unmark(key);
+      await this.views[k].open(series.id, study.layout || null);
+    }));
+    document.getElementById('study-title').textContent =
+      `exam · ${this.series.map(seriesName).join(' / ')}`;
+    await Promise.all(this.series.map((series, k) => this.showFindings(k)));
+  }
+
+  // The findings already on series k, each with its predicted region on the other.
+  async showFindings(k) {
+    const { annotations } = await getJson(studyPath(this.series[k].id, '/annotations'));
+    for (const a of annotations) {
+      const point = { segment: a.segment, u: a.u, v: a.v };
+      this.views[k].mark(`finding-${a.id}`, point, 'finding');
+      await this.predict(k, point, `predicted-${a.id}`).catch(this.onError);
+    }
+  }
+
+  async clicked(k, point) {
+    if (this.tool === 'mark') {
+      const label = document.getElementById('exam-label').value.trim() || 'finding';
+      const a = await sendJson('POST', studyPath(this.series[k].id, '/annotations'),
+                               { ...point, label });
+      this.views[k].mark(`finding-${a.id}`, point, 'finding');
+      await this.predict(k, point, `predicted-${a.id}`);
+      return;
+    }
+    this.views[k].mark('cursor', point, 'marker');
+    this.views[1 - k].unmark('cursor');
+    await this.predict(k, point, 'cursor');
+  }
+
+  // Where series k's point lies on the other series: a region of the uncertainty radius (wall mm
+  // turned into the other image's mm by its local scale), brought into view, and said in words.
+  async predict(k, point, key) {
+    const other = 1 - k, view = this.views[other];
+    const q = await getJson(examPath(this.exam.id, `/correspond?from=${this.series[k].id}` +
+      `&segment=${point.segment}&u=${point.u.toFixed(3)}&v=${point.v.toFixed(3)}`));
+    const name = seriesName(this.series[other]);
+    if (!q.visible) {
+      view.unmark(key);
+      this.status.textContent = `${name}: ${cm(q.colon_mm)} cm from the anal end, in a stretch ` +
+                                'its images do not show (collapsed) — review in 2D';
+      return;
+    }
+    const target = { segment: q.segment, u: q.u, v: q.v };
+    view.mark(key, target, key === 'cursor' ? 'predicted cursor' : 'predicted',
+              q.uncertainty_mm / view.wallScaleAt(target));
+    view.goTo(target);
+    this.status.textContent = `${name}: ${cm(q.colon_mm)} cm from the anal end, within ` +
+                              `${q.uncertainty_mm.toFixed(1)} mm`;
+  }
+}
