@@ -64,7 +64,10 @@ std::string target_series(const Exam& e, const std::string& from, const httplib:
     if (to == from) throw InvalidInputError("'to' and 'from' name the same series '" + to + "'");
     return to;
   }
-  if (e.series.size() != 2)
+  if (e.series.size() < 2)  // the other is not flattened (yet, or again)
+    throw Conflict("exam '" + e.id + "' has one series ready ('" + from +
+                   "'): its points correspond once another series is ready");
+  if (e.series.size() > 2)
     throw InvalidInputError("exam '" + e.id + "' has " + std::to_string(e.series.size()) +
                             " series: name the one to map to with 'to'");
   return e.series[0].id == from ? e.series[1].id : e.series[0].id;

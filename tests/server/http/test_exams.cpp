@@ -257,5 +257,25 @@ TEST_F(Exams, BadQueriesAreProblemsThatSayWhatIsWrong) {
                  "no exam");
 }
 
+// A series flattened again leaves its exam until it is ready again (its registration, of the old
+// flattening, dropped at once), then its pair is registered anew and corresponds as before.
+TEST_F(Exams, ASeriesFlattenedAgainIsRegisteredAgain) {
+  auto c = server_->client();
+  const std::string supine = series("supine"), prone = series("prone");
+  const std::string query = "/correspond?from=" + supine + "&segment=1&u=10&v=100";
+  const json before = get_json(api(query));
+  auto r = c.Post("/api/v1/studies/" + prone + "/reflatten", "", "application/json");
+  ASSERT_TRUE(r);
+  ASSERT_EQ(r->status, 202) << r->body;
+  expect_problem(c.Get(api(query)), 409, "one series ready");
+  const json again = wait_for(
+      api(""),
+      [](const json& e) { return e["series"].size() == 2 && e["status"] != "registering"; }, 600);
+  EXPECT_EQ(again["registrations"][0]["status"], "done") << again.dump();
+  const json after = get_json(api(query));
+  EXPECT_EQ(after["segment"], before["segment"]);
+  EXPECT_NEAR(after["v"].get<double>(), before["v"].get<double>(), 1.0) << "the same flattening";
+}
+
 }  // namespace
 }  // namespace colonflat
