@@ -60,8 +60,10 @@ class LevelProfile {
     const int64_t rows = max_interface_gap(ct.geometry(), up->axis) + 3;
     lowest_ = level + 2 - rows;
     std::vector<std::vector<int16_t>> open_hu(static_cast<size_t>(rows));
+    // A pool may reach above its level's row (a pocket of fluid held higher up): those
+    // voxels are no sample of the level's blend.
     for (const size_t v : voxels)
-      if (height(v) >= lowest_ && open(classes, v))
+      if (height(v) >= lowest_ && height(v) < lowest_ + rows && open(classes, v))
         open_hu[size_t(height(v) - lowest_)].push_back(hu_[v]);
     for (auto& row : open_hu)
       row_hu_.push_back(row.size() >= kMinOpenVoxels ? double(median(row))

@@ -399,6 +399,19 @@ TEST(Segmentation, PronePatientFluidLevelsFaceTheOtherWay) {
   EXPECT_EQ(bright, 0u) << "of " << fluid;
 }
 
+TEST(Segmentation, SegmentsTheProneScansToTheirTruth) {
+  // The prone phantom's pools lie anteriorly, under levels the other way up; seed 3's holds
+  // fluid above its level's rows (a pocket in a loop), which once read past the level
+  // profile's rows (a heap overflow that ASan catches).
+  for (uint32_t seed : {1u, 2u, 3u}) {
+    const auto dir = testing::small_phantom_dir(seed, 4, false, phantom::PatientPosition::kProne);
+    const phantom::PhantomTruth truth = phantom::read_truth(dir / "truth.json");
+    const ColonSegmentation seg = segment_colon(read_nifti(dir / "ct.nii.gz"));
+    ASSERT_EQ(seg.segments.size(), 1u) << "seed " << seed;
+    EXPECT_NEAR(seg.segments[0].volume_mm3 / truth.lumen_volume_mm3, 1.0, 0.05) << "seed " << seed;
+  }
+}
+
 TEST(Segmentation, ReportsProgress) {
   const Case& c = phantom_case();
   std::vector<double> seen;
