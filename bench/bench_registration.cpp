@@ -44,6 +44,7 @@ fs::path flattened_scan(const fs::path& dir, phantom::PhantomSize size, uint32_t
 }  // namespace
 
 int main(int argc, char** argv) {
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // each seed's line as it comes (a run takes minutes)
   const phantom::PhantomSize size = phantom::parse_phantom_size(argc > 1 ? argv[1] : "small");
   std::vector<uint32_t> seeds;
   for (int k = 2; k < argc; ++k) seeds.push_back(uint32_t(std::stoul(argv[k])));

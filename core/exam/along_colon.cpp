@@ -206,15 +206,19 @@ AlongResult align_along_colon(const WallChart& a, const ColonAnatomy& anatomy_a,
   const int band = std::max(2, int(std::lround(options.band_mm / b.row_mm())));
   const std::vector<double> path = warp_path(sa, sb, guide, band);
 
-  // Smooth the path (a moving average), keep it monotone, and knot it every few mm.
+  // Smooth the path by a local straight-line fit (unbiased at the colon's ends, where a moving
+  // average would lag), keep it monotone, and knot it every few mm.
   const int half = std::max(1, int(std::lround(0.5 * options.smooth_mm / a.row_mm())));
   std::vector<double> smooth(a.rows());
   for (int i = 0; i < a.rows(); ++i) {
-    double sum = 0;
-    int n = 0;
-    for (int q = std::max(0, i - half); q <= std::min(a.rows() - 1, i + half); ++q)
-      sum += path[q], ++n;
-    smooth[i] = sum / n * b.row_mm();
+    double n = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
+    for (int q = std::max(0, i - half); q <= std::min(a.rows() - 1, i + half); ++q) {
+      const double x = q - i;
+      n += 1, sx += x, sy += path[q], sxx += x * x, sxy += x * path[q];
+    }
+    const double det = n * sxx - sx * sx;
+    const double at_i = det > 0 ? (sy * sxx - sx * sxy) / det : sy / n;  // the fit's intercept
+    smooth[i] = std::clamp(at_i, 0.0, double(b.rows() - 1)) * b.row_mm();
     if (i > 0) smooth[i] = std::max(smooth[i], smooth[i - 1]);
   }
   std::vector<double> from, to;

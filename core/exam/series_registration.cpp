@@ -48,7 +48,10 @@ constexpr double kCoverageFactor = 2.0;
 
 ChartPoint SeriesRegistration::map_a_to_b(const ChartPoint& a) const {
   const ChartPoint d = warp_.correction(a);
-  return {a.theta + around_(a.colon_mm) + d.theta, along_(a.colon_mm) + d.colon_mm};
+  // B's colon ends where its flattened wall ends: the map does not run past them.
+  return {a.theta + around_(a.colon_mm) + d.theta,
+          std::clamp(along_(a.colon_mm) + d.colon_mm, segments_b_.front().start_mm,
+                     segments_b_.back().end_mm)};
 }
 
 ChartPoint SeriesRegistration::map_b_to_a(const ChartPoint& b) const {
@@ -61,6 +64,7 @@ ChartPoint SeriesRegistration::map_b_to_a(const ChartPoint& b) const {
     x.theta += angle_difference(b.theta, y.theta);
     x.colon_mm += 0.8 * (b.colon_mm - y.colon_mm);
   }
+  x.colon_mm = std::clamp(x.colon_mm, segments_a_.front().start_mm, segments_a_.back().end_mm);
   return x;
 }
 

@@ -162,6 +162,27 @@ std::optional<Vector3d> WallChart::inward_lps(const ChartPoint& p) const {
   return (*axis - *wall).normalized();
 }
 
+std::optional<Eigen::Matrix3d> WallChart::frame_lps(const ChartPoint& p) const {
+  const double dt = kTwoPi / columns_;
+  // One-sided at a segment's ends, where the row beyond holds no wall.
+  auto along_at = [&](double c) {
+    const auto q = position_lps({p.theta, c});
+    return q ? q : position_lps(p);
+  };
+  const auto ahead = along_at(p.colon_mm + row_mm_), behind = along_at(p.colon_mm - row_mm_);
+  const auto left = position_lps({p.theta + dt, p.colon_mm}),
+             right = position_lps({p.theta - dt, p.colon_mm}), inward = inward_lps(p);
+  if (!ahead || !behind || !left || !right || !inward) return std::nullopt;
+  const Vector3d along = *ahead - *behind, around = *left - *right;
+  if (along.norm() == 0 || around.norm() == 0) return std::nullopt;
+  Eigen::Matrix3d frame;
+  frame.col(0) = along.normalized();
+  frame.col(1) = (around - around.dot(frame.col(0)) * frame.col(0)).normalized();
+  frame.col(2) = frame.col(0).cross(frame.col(1));
+  if (frame.col(2).dot(*inward) < 0) frame.col(1) *= -1, frame.col(2) *= -1;
+  return frame;
+}
+
 namespace {
 
 // Fills each row's holes of up to `max_cells` cells (slivers the raster missed) from the nearest

@@ -70,6 +70,11 @@ class WallChart {
   /// The unit direction from the wall at p towards the centerline (into the lumen); nullopt as
   /// position_lps.
   [[nodiscard]] std::optional<Eigen::Vector3d> inward_lps(const ChartPoint& p) const;
+  /// The wall's local frame at p (orthonormal columns: along the colon, around it, the normal
+  /// into the lumen), from the chart's positions a row and a column either side: what carries
+  /// an offset from the wall (a polyp's head above its foot) from one series to the other.
+  /// nullopt where a neighbour holds no wall.
+  [[nodiscard]] std::optional<Eigen::Matrix3d> frame_lps(const ChartPoint& p) const;
 
  private:
   friend WallChart wall_chart(const StudyWall&, const WallChartOptions&);

@@ -1,9 +1,12 @@
 #pragma once
 // How well a registration finds each polyp of one scan in the other scan of the same phantom
-// patient: the supine polyp's nearest wall point on the supine flattened images is carried to
-// the prone ones, and the prone wall there, lifted off it by the supine centre's height above
-// its wall point, is the predicted polyp centre; its distance to the true prone centre is the
-// error (issue 16's measure). Beside it, the naive baseline (naive_correspondence.hpp).
+// patient (issue 16's measure): the wall point of the supine flattened images nearest to the
+// polyp's foot (where it sits on the wall) is carried to the prone images; the prone wall
+// there, with the supine head's offset from that wall point carried in the local wall frame
+// (along, around, normal), is the predicted polyp centre, and its distance to the true prone
+// centre the error. The foot, not the head: a head on a stalk or a large one is a small patch
+// of the flattened image, where a fraction of a millimetre on the image is millimetres in the
+// body. Beside it, the naive baseline (naive_correspondence.hpp).
 #include <limits>
 #include <vector>
 
@@ -49,18 +52,17 @@ inline std::vector<PolypMatch> polyp_matches(const exam::SeriesRegistration& reg
     const auto pp = std::find_if(prone.polyps.begin(), prone.polyps.end(),
                                  [&](const auto& p) { return p.id == ps.id; });
     if (pp == prone.polyps.end()) continue;
-    const auto [point, wall_point] = nearest_series_point(supine_wall, ps.center_lps);
+    const auto [point, wall_point] = nearest_series_point(supine_wall, ps.base_lps);
     const exam::ChartPoint a = supine_chart.chart_point(point.segment, point.u_mm, point.v_mm);
     const exam::ChartPoint b = registration.map_a_to_b(a);
-    const auto inward_a = supine_chart.inward_lps(a);
+    const auto frame_a = supine_chart.frame_lps(a), frame_b = prone_chart.frame_lps(b);
     const auto at_b = prone_chart.position_lps(b);
-    const auto inward_b = prone_chart.inward_lps(b);
     PolypMatch m{ps.id,        std::numeric_limits<double>::infinity(),
                  naive[k],     registration.uncertainty_at_a(a),
                  ps.submerged, pp->submerged};
-    if (inward_a && at_b && inward_b) {
-      const double height = (ps.center_lps - wall_point).dot(*inward_a);
-      m.error_mm = (*at_b + height * *inward_b - pp->center_lps).norm();
+    if (frame_a && frame_b && at_b) {
+      const Eigen::Vector3d head = ps.center_lps - wall_point;
+      m.error_mm = (*at_b + *frame_b * (frame_a->transpose() * head) - pp->center_lps).norm();
     }
     out.push_back(m);
   }

@@ -54,7 +54,8 @@ double median(std::vector<double> v) {
 
 // The share of the polyps carried onto the other series' images.
 double share_shown(const std::vector<double>& errors) {
-  return double(std::count_if(errors.begin(), errors.end(), [](double e) { return e < INFINITY; })) /
+  return double(
+             std::count_if(errors.begin(), errors.end(), [](double e) { return e < INFINITY; })) /
          double(std::max<size_t>(errors.size(), 1));
 }
 
@@ -135,7 +136,8 @@ class Exams : public ::testing::Test {
       expect_problem(early, 409, "registration");
     else
       EXPECT_EQ(get_json(exam)["registrations"][0]["status"], "done") << early->body;
-    wait_for(exam, [](const json& e) { return e["status"] != "registering"; }, 600);
+    wait_for(
+        exam, [](const json& e) { return e["status"] != "registering"; }, 600);
     delete server_;
     server_ = nullptr;
     const fs::path tmp = temporary_sibling(cached);
@@ -225,17 +227,21 @@ TEST_F(Exams, ThePairIsRegisteredWithEachStepsResidual) {
 }
 
 TEST_F(Exams, ASupinePolypCorrespondsToTheSamePolypProne) {
-  const std::vector<double> errors = polyp_errors(PatientPosition::kSupine, PatientPosition::kProne);
+  const std::vector<double> errors =
+      polyp_errors(PatientPosition::kSupine, PatientPosition::kProne);
   ASSERT_GE(errors.size(), 3u);
-  EXPECT_LE(median(errors), 15.0);
-  EXPECT_GE(share_shown(errors), 0.9);
+  EXPECT_LE(median(errors),
+            6.0);  // the wall point under the click: off the centre by up to a radius
+  EXPECT_EQ(share_shown(errors), 1.0);  // every polyp's wall is flattened in both
 }
 
 TEST_F(Exams, APronePolypCorrespondsToTheSamePolypSupine) {
-  const std::vector<double> errors = polyp_errors(PatientPosition::kProne, PatientPosition::kSupine);
+  const std::vector<double> errors =
+      polyp_errors(PatientPosition::kProne, PatientPosition::kSupine);
   ASSERT_GE(errors.size(), 3u);
-  EXPECT_LE(median(errors), 15.0);
-  EXPECT_GE(share_shown(errors), 0.9);
+  EXPECT_LE(median(errors),
+            6.0);  // the wall point under the click: off the centre by up to a radius
+  EXPECT_EQ(share_shown(errors), 1.0);  // every polyp's wall is flattened in both
 }
 
 TEST_F(Exams, BadQueriesAreProblemsThatSayWhatIsWrong) {
