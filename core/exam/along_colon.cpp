@@ -89,13 +89,13 @@ void normalise(std::vector<std::vector<double>>& a, std::vector<std::vector<doub
 
 // Slope-constrained DTW of A's rows against B's within `band` rows of `guide` (B's row of each
 // A row): steps (1,1), (1,2), (2,1), a row without wall costing as much as an average
-// mismatch, a gentle pull towards the guide. Returns B's row for every A row.
+// mismatch, a pull towards the guide. Returns B's row for every A row.
 std::vector<double> warp_path(const std::vector<std::vector<double>>& sa,
                               const std::vector<std::vector<double>>& sb,
-                              const std::vector<double>& guide, int band) {
+                              const std::vector<double>& guide, int band, double pull_weight) {
   const int na = int(sa.size()), nb = int(sb.size()), width = 2 * band + 1;
   auto cost = [&](int i, int j) {
-    const double pull = 0.25 * std::pow((j - guide[i]) / band, 2);
+    const double pull = pull_weight * std::pow((j - guide[i]) / band, 2);
     if (sa[i].empty() || sb[j].empty()) return 1.0 + pull;
     double d = 0;
     for (size_t k = 0; k < sa[i].size(); ++k) d += std::pow(sa[i][k] - sb[j][k], 2);
@@ -204,7 +204,8 @@ AlongResult align_along_colon(const WallChart& a, const ColonAnatomy& anatomy_a,
   for (int i = 0; i < a.rows(); ++i)
     guide[i] = std::clamp(guide_map(i * a.row_mm()) / b.row_mm(), 0.0, double(b.rows() - 1));
   const int band = std::max(2, int(std::lround(options.band_mm / b.row_mm())));
-  const std::vector<double> path = warp_path(sa, sb, guide, band);
+  const std::vector<double> path =
+      warp_path(sa, sb, guide, band, result.landmarks > 2 ? options.pull : options.pull_ends_only);
 
   // Smooth the path by a local straight-line fit (unbiased at the colon's ends, where a moving
   // average would lag), keep it monotone, and knot it every few mm.

@@ -39,6 +39,14 @@ struct AlongOptions {
   double smooth_mm = 30;    ///< the window that smooths the warped path
   int harmonics = 6;        ///< circular harmonics of a row's relief in its signature
   double signature_mm = 6;  ///< rows averaged into one signature (folds are a few mm thick)
+  /// The cost per row of lying a band's width off the landmark map (an average mismatch costs
+  /// 1): keeps DTW from trading the landmarks for a run of look-alike folds (the haustra repeat
+  /// every few folds). Measured on the phantom pairs of seeds 1–3 (p90 17.8 mm at 0.25, 7.0 mm
+  /// at 6).
+  double pull = 6;
+  /// The same where the anatomy gave no landmarks: the map between the colon's ends alone is
+  /// only a guess to stay near.
+  double pull_ends_only = 0.25;
 };
 
 struct AlongResult {
