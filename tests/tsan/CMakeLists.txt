@@ -1,5 +1,5 @@
 # The server's concurrency under ThreadSanitizer (scripts/build.sh tsan): the sources of the job
-# runner, the export jobs, the study store, the render gate and the tile cache (and what they need), built with
+# runner, the export jobs, the exams' registration jobs, the study store, the render gate and the tile cache (and what they need), built with
 # -fsanitize=thread, and their own tests. Small on purpose: the whole project under TSan would
 # double CI's time, and these are the parts whose locks and states the tests force.
 find_package(GTest REQUIRED)
@@ -17,10 +17,13 @@ add_executable(test_server_concurrency
   ${ROOT}/server/http/render_gate.cpp
   ${ROOT}/server/http/tile_cache.cpp
   ${ROOT}/server/jobs/export_jobs.cpp
+  ${ROOT}/server/jobs/background_priority.cpp
   ${ROOT}/server/jobs/job_runner.cpp
+  ${ROOT}/server/jobs/registration_jobs.cpp
   ${ROOT}/server/store/study_store.cpp
   ${ROOT}/tests/server/jobs/test_export_jobs.cpp
   ${ROOT}/tests/server/jobs/test_job_runner.cpp
+  ${ROOT}/tests/server/jobs/test_registration_jobs.cpp
   ${ROOT}/tests/server/store/test_study_store.cpp
   ${ROOT}/tests/server/tiles/test_render_gate.cpp
   ${ROOT}/tests/server/tiles/test_tile_cache.cpp)

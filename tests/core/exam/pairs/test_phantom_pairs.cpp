@@ -60,9 +60,11 @@ TEST(PhantomPair, FindsEverySupinePolypInTheProneScan) {
   std::cout << "registered: median " << median << " mm, p90 " << p90 << " mm; naive median "
             << naive_median << " mm; within the radius " << within << "/" << matches.size() << "\n";
   ASSERT_GE(matches.size(), 8u);
-  EXPECT_LT(median, 7.0);
-  EXPECT_LT(p90, 14.0);
-  EXPECT_LT(median, 0.6 * naive_median);
+  // issue 16's targets are a median ≤ 5 mm and a p90 ≤ 10 mm over several pairs (the
+  // benchmark); one pair here, looser (measured: 1.4 and 7.6 mm, naive 17.7 mm)
+  EXPECT_LT(median, 4.0);
+  EXPECT_LT(p90, 12.0);
+  EXPECT_LT(median, 0.5 * naive_median);
   EXPECT_GE(within, int(matches.size()) * 7 / 10);
 }
 
