@@ -53,6 +53,18 @@ class AnnotationReader {
     if (!size.is_object() || !size.contains("mm")) throw error("size.mm", "a number (mm)");
     return number(size["mm"], "size.mm");
   }
+  [[nodiscard]] std::optional<OtherPositionVerdict> other_position() const {
+    if (!a_.contains("other_position") || a_["other_position"].is_null()) return std::nullopt;
+    const json& o = a_["other_position"];
+    if (!o.is_object()) throw error("other_position", "an object {series, position, seen}");
+    if (!o.contains("series") || !o["series"].is_string())
+      throw error("other_position.series", "a string");
+    if (o.contains("position") && !o["position"].is_string())
+      throw error("other_position.position", "a string");
+    if (!o.contains("seen") || !o["seen"].is_boolean())
+      throw error("other_position.seen", "true or false");
+    return OtherPositionVerdict{o["series"], o.value("position", ""), o["seen"]};
+  }
   [[nodiscard]] const json& json_value() const { return a_; }
 
  private:
@@ -87,6 +99,8 @@ ReportFinding read_finding(const json& a, size_t index, const ColonLayout& layou
   f.u_mm = in.number("u");
   f.v_mm = in.number("v");
   f.category = c_rads_category({f.size_mm, f.mass});
+  f.position = in.text("position");
+  f.other_position = in.other_position();
   return f;
 }
 
@@ -102,6 +116,8 @@ std::string finding_line(const ReportFinding& f) {
   line += f.size_mm ? ", size " + fixed(*f.size_mm, 1) + " mm" : ", not measured";
   if (f.mass) line += ", mass";
   line += ", C-RADS " + (f.category ? to_string(*f.category) : std::string("none (unmeasured)"));
+  if (const std::string positions = finding_positions_text(f); !positions.empty())
+    line += ", " + positions;
   if (!f.author.empty()) line += ", by " + f.author;
   if (!f.comment.empty()) line += ". Comment: " + f.comment;
   return line;
@@ -158,6 +174,16 @@ FindingsReport findings_report(const std::vector<json>& annotations, const Colon
   report.coverage = std::clamp(layout.coverage(), 0.0, 1.0);
   report.exam = c_rads_exam(sizes, report.coverage);
   return report;
+}
+
+std::string finding_positions_text(const ReportFinding& f) {
+  if (!f.other_position) return {};
+  // A series without PatientPosition still has a verdict worth stating, in neutral words.
+  const std::string here = f.position.empty() ? "this series" : f.position;
+  const std::string there =
+      f.other_position->position.empty() ? "the other series" : f.other_position->position;
+  if (f.other_position->seen) return "seen on " + here + " and " + there;
+  return here + " only: not seen " + there;
 }
 
 std::string finding_location_text(const ReportFinding& f) {

@@ -16,6 +16,14 @@
 
 namespace colonflat {
 
+/// The reader's verdict on a finding in another series of the exam (another patient position):
+/// the finding looked for where the registration predicts it, and seen there or not.
+struct OtherPositionVerdict {
+  std::string series;    ///< the other series (study id)
+  std::string position;  ///< its posture ("prone", …); empty when unknown
+  bool seen = false;
+};
+
 struct ReportFinding {
   int number = 0;  ///< 1, 2, … in the order of the annotations
   std::string id, label, comment, author;
@@ -30,6 +38,8 @@ struct ReportFinding {
   Eigen::Vector3d point_lps = Eigen::Vector3d::Zero();  ///< the wall point (DICOM patient, mm)
   double u_mm = 0, v_mm = 0;                            ///< where its segment's image shows it
   std::optional<CRadsCategory> category;                ///< none: unmeasured (c_rads.hpp)
+  std::string position;  ///< the posture of the series it was marked on ("supine"; "" unknown)
+  std::optional<OtherPositionVerdict> other_position;  ///< none: not compared
 };
 
 struct FindingsReport {
@@ -53,15 +63,20 @@ const ColonRegionTerm* colon_region_term(const std::string& key);
 
 /// The report of the annotations (each the API's annotation object: id, segment, u, v,
 /// point_lps, colon_mm, label, author; optional comment, mass (bool), size {mm}, anatomy,
-/// from_anal_verge_mm) on the colon laid out as `layout` with the regions `anatomy`: an
-/// annotation without its region (one saved before regions were named) gets the region at its
-/// colon_mm. Throws InvalidInputError naming the annotation (its number and id) and the field
-/// that is missing or mistyped, and for a segment the layout does not hold.
+/// from_anal_verge_mm, position, other_position {series, position, seen}) on the colon laid out as
+/// `layout` with the regions `anatomy`: an annotation without its region (one saved before regions
+/// were named) gets the region at its colon_mm. Throws InvalidInputError naming the annotation (its
+/// number and id) and the field that is missing or mistyped, and for a segment the layout does not
+/// hold.
 FindingsReport findings_report(const std::vector<nlohmann::json>& annotations,
                                const ColonLayout& layout, const ColonAnatomy& anatomy);
 
 /// The report as lines of plain ASCII text, the first a title: the SC findings page.
 std::vector<std::string> findings_report_lines(const FindingsReport& report);
+
+/// The reader's comparison in words: "seen on supine and prone", "supine only: not seen prone";
+/// empty when the finding was not looked for in another position.
+std::string finding_positions_text(const ReportFinding& finding);
 
 /// "42.3 cm from the anal verge, descending colon (segment 1)"; the region
 /// is left out when the finding has none: a finding's location in words.

@@ -21,6 +21,8 @@ const SrCode kDistanceFromAnus{"112233", "DCM", "Distance from anus"};
 const SrCode kDiameter{"81827009", "SCT", "Diameter"};
 const SrCode kFindingCategory{"CRADS", kColonflatScheme, "C-RADS category of finding"};
 const SrCode kComment{"121106", "DCM", "Comment"};
+// No standard concept says in which of an exam's positions a finding was seen: a private one.
+const SrCode kPositions{"POSITIONS", kColonflatScheme, "Patient positions the finding is seen in"};
 const SrCode kIllustration{"121080", "DCM", "Best illustration of finding"};
 const SrCode kNotShown{"NOTSHOWN", kColonflatScheme, "Colon not shown"};
 const SrCode kLength{"410668003", "SCT", "Length"};
@@ -41,6 +43,8 @@ SrItem finding_item(const ReportFinding& f, const FindingKeyImages* images) {
   if (f.size_mm) c.push_back(SrItem::num_item(kDiameter, *f.size_mm, kMillimetre));
   if (f.category) c.push_back(SrItem::code_item(kFindingCategory, c_rads_code(*f.category)));
   if (!f.comment.empty()) c.push_back(SrItem::text_item(kComment, f.comment));
+  if (const std::string positions = finding_positions_text(f); !positions.empty())
+    c.push_back(SrItem::text_item(kPositions, positions));
   if (images) {
     c.push_back(SrItem::image_item(kIllustration, kSecondaryCaptureClass,
                                    images->series_instance_uid, images->flat_sop_instance_uid));

@@ -15,6 +15,8 @@
 //       NUM     (81827009, SCT, "Diameter")           mm, the largest 3D diameter, when measured
 //       CODE    (CRADS, 99COLONFLAT, "C-RADS category of finding") = C1 … C4, when categorised
 //       TEXT    (121106, DCM, "Comment")              = the reader's comment, when given
+//       TEXT    (POSITIONS, 99COLONFLAT, "Patient positions the finding is seen in")
+//                 = "seen on supine and prone" / "supine only: not seen prone", when compared
 //       IMAGE   (121080, DCM, "Best illustration of finding")  the flattened crop, then the
 //                                                              endoluminal view (key images)
 //     CONTAINER (NOTSHOWN, 99COLONFLAT, "Colon not shown")   one per gap or unflattened segment

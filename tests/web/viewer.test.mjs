@@ -622,6 +622,33 @@ describe('an exam in the viewer: supine above prone', { timeout: 900000 }, () =>
     await page.screenshot({ path: path.join(output, '21-exam-predicted-region.png') });
   });
 
+  it('confirms the finding on the prone image: "Seen here" saves the verdict the report states', async () => {
+    const [finding] = (await api(base, `/api/v1/studies/${supine}/annotations`)).body.annotations;
+    assert.equal(await page.locator('#exam-finding').inputValue(), finding.id);
+    await page.locator('#exam-seen').click();
+    await eventually(async () => (await api(base, `/api/v1/studies/${supine}/annotations/${finding.id}`))
+      .body.other_position?.seen === true, 'the verdict was stored on the annotation');
+    const saved = (await api(base, `/api/v1/studies/${supine}/annotations/${finding.id}`)).body;
+    assert.deepEqual(saved.other_position, { series: prone, position: 'prone', seen: true });
+    assert.equal(saved.position, 'supine');
+    for (const key of ['segment', 'u', 'v', 'label']) assert.equal(saved[key], finding[key], key);
+    // The marks show it (the region drawn solid, the finding green) and the status line says it.
+    await page.locator(`#exam-view-1 .predicted.seen[data-key="predicted-${finding.id}"]`).first().waitFor();
+    await page.locator(`#exam-view-0 .finding.seen[data-key="finding-${finding.id}"]`).first().waitFor();
+    assert.match(await page.locator('#exam-status').innerText(), /seen on supine and prone/);
+    const report = (await api(base, `/api/v1/studies/${supine}/report`)).body;
+    assert.equal(report.findings[0].positions, 'seen on supine and prone');
+    await page.screenshot({ path: path.join(output, '22-exam-seen.png') });
+    // The printable page says it too.
+    const printable = await browser.newPage({ viewport: { width: 1280, height: 720 } });
+    printable.on('pageerror', (e) => consoleErrors.push(String(e)));
+    await printable.goto(`${base}/report.html#${supine}`);
+    await printable.locator('#report tbody .positions').first().waitFor();
+    assert.equal(await printable.locator('#report tbody .positions').first().innerText(),
+                 'seen on supine and prone');
+    await printable.close();
+  });
+
   it('links the cursors: a click on the prone image marks the same wall on the supine image', async () => {
     await page.locator('[data-exam-tool="inspect"]').click();
     const at = await rowCentre(page, { row: 0, view: '#exam-view-1' });

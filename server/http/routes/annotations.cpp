@@ -1,5 +1,8 @@
+#include <algorithm>
+
 #include "core/common/errors.hpp"
 #include "core/study/colon_anatomy.hpp"
+#include "core/study/study_document.hpp"
 #include "server/http/routes/request_io.hpp"
 #include "server/http/routes/routes.hpp"
 
@@ -16,10 +19,53 @@ const OpenSegment& annotated_segment(const OpenStudy& s, const json& in) {
   return s.segment(in["segment"].get<int>());
 }
 
+bool is_study_id(const std::string& text) {
+  return text.size() == 16 && std::all_of(text.begin(), text.end(), [](char ch) {
+           return (ch >= '0' && ch <= '9') || (ch >= 'a' && ch <= 'f');
+         });
+}
+
+// The posture a study was scanned in ("supine", …; "" when its input has no PatientPosition).
+std::string position_name_of(const OpenStudy& s) {
+  const StudyCtInput* ct = s.view->document.ct_input();
+  return ct ? patient_position_name(ct->patient_position) : std::string();
+}
+
+// The reader's verdict on the finding in another series of the same exam:
+// {"series": "<study id>", "seen": bool}, stored with that series' posture so the report needs no
+// lookup (and keeps saying what the reader saw after that series is gone).
+json other_position_body(ServiceContext& c, const std::string& id, const OpenStudy& s,
+                         const json& in) {
+  if (!in.is_object() || !in.contains("series") || !in.contains("seen"))
+    throw InvalidInputError(
+        "other_position must be an object {\"series\": \"<study id>\", \"seen\": true|false}");
+  const json& series = in["series"];
+  if (!series.is_string() || !is_study_id(series.get<std::string>()))
+    throw InvalidInputError("other_position.series must be a study id (16 hex digits)");
+  if (!in["seen"].is_boolean())
+    throw InvalidInputError("other_position.seen must be true or false");
+  const std::string other = series.get<std::string>();
+  if (other == id)
+    throw InvalidInputError("other_position.series is this series: name the exam's other one");
+  const std::string uid = s.view->document.study_instance_uid();
+  if (uid.empty())
+    throw InvalidInputError("other_position: series '" + id + "' belongs to no exam (no " +
+                            "StudyInstanceUID), so it has no other position");
+  try {
+    const Exam exam = c.exams.get(exam_id_of(uid));
+    return {{"series", other},
+            {"position", patient_position_name(exam.series_named(other).position)},
+            {"seen", in["seen"]}};
+  } catch (const NotFound&) {  // not a ready series of this exam: the body is wrong, not the URL
+    throw InvalidInputError("other_position.series '" + other +
+                            "' is not a ready series of the exam of series '" + id + "'");
+  }
+}
+
 // A finding at (u, v) of one segment: its wall point is looked up (the body's own point is never
 // trusted), and a size is measured between two wall points in 3D (straight, mm) — never in the
 // flat image, whose scale varies.
-json annotation_body(const OpenStudy& s, const json& in) {
+json annotation_body(ServiceContext& c, const std::string& id, const OpenStudy& s, const json& in) {
   if (!in.is_object()) throw InvalidInputError("an annotation is a JSON object");
   const OpenSegment& segment = annotated_segment(s, in);
   const auto wall = [&](const json& at, const char* what) {
@@ -45,11 +91,14 @@ json annotation_body(const OpenStudy& s, const json& in) {
               {"label", in.value("label", json(""))},
               {"author", in.value("author", json(""))},
               {"comment", in.value("comment", json(""))},
-              {"mass", in.value("mass", json(false))}};
+              {"mass", in.value("mass", json(false))},
+              {"position", position_name_of(s)}};
   if (!out["label"].is_string() || !out["author"].is_string() || !out["comment"].is_string())
     throw InvalidInputError("label, author and comment are strings");
   // The reader's call that this is a colonic mass (C-RADS C4 whatever its size).
   if (!out["mass"].is_boolean()) throw InvalidInputError("mass is true or false");
+  if (in.contains("other_position") && !in["other_position"].is_null())
+    out["other_position"] = other_position_body(c, id, s, in["other_position"]);
   if (in.contains("size")) {
     const json& size = in["size"];
     if (!size.is_object() || !size.contains("from") || !size.contains("to"))
@@ -84,8 +133,8 @@ void mount_annotation_routes(httplib::Server& http, ServiceContext& c) {
   });
   http.Post(list, [&c](const httplib::Request& req, httplib::Response& res) {
     const auto s = c.studies.get(req.matches[1]);
-    const AnnotationRecord a =
-        c.store.add_annotation(req.matches[1], annotation_body(*s, request_json(req)).dump());
+    const AnnotationRecord a = c.store.add_annotation(
+        req.matches[1], annotation_body(c, req.matches[1], *s, request_json(req)).dump());
     res.set_header("Location", req.path + "/" + a.id);
     send_json(res, annotation_json(a), 201);
   });
@@ -96,8 +145,9 @@ void mount_annotation_routes(httplib::Server& http, ServiceContext& c) {
   });
   http.Put(one, [&c](const httplib::Request& req, httplib::Response& res) {
     const auto s = c.studies.get(req.matches[1]);
-    if (!c.store.update_annotation(req.matches[1], req.matches[2],
-                                   annotation_body(*s, request_json(req)).dump()))
+    if (!c.store.update_annotation(
+            req.matches[1], req.matches[2],
+            annotation_body(c, req.matches[1], *s, request_json(req)).dump()))
       throw NotFound("no annotation '" + std::string(req.matches[2]) + "'");
     send_json(res, annotation_json(*c.store.annotation(req.matches[1], req.matches[2])));
   });

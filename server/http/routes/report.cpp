@@ -47,6 +47,14 @@ json key_image_json(const std::string& id, const OpenSegment& segment, const Rep
                               "&width=384&height=384"}};
 }
 
+// The reader's verdict on the finding in the exam's other series; null when not compared.
+json other_position_json(const ReportFinding& f) {
+  if (!f.other_position) return nullptr;
+  return {{"series", f.other_position->series},
+          {"position", f.other_position->position},
+          {"seen", f.other_position->seen}};
+}
+
 json finding_json(const std::string& id, const OpenStudy& s, const ReportFinding& f) {
   const ColonRegionTerm* region = colon_region_term(f.anatomy);
   json j = {{"number", f.number},
@@ -65,6 +73,9 @@ json finding_json(const std::string& id, const OpenStudy& s, const ReportFinding
             {"u", f.u_mm},
             {"v", f.v_mm},
             {"c_rads", f.category ? c_rads_json(*f.category) : json(nullptr)},
+            {"position", f.position},
+            {"other_position", other_position_json(f)},
+            {"positions", f.other_position ? json(finding_positions_text(f)) : json(nullptr)},
             {"key_images", nullptr}};
   for (const OpenSegment& segment : s.segments)
     if (segment.view->id == f.segment_id) j["key_images"] = key_image_json(id, segment, f);

@@ -124,6 +124,44 @@ TEST(FindingsReport, TheTextPageStatesEveryFindingTheExamAndTheGaps) {
   EXPECT_EQ(lines[4], "Segment 2 (300 mm) could not be flattened: review in 2D");
 }
 
+// The same finding looked for in the exam's other position: seen there, not seen there, or not
+// looked for; the page says which in the words issue 16 asks for, and says nothing when not.
+json compared(const std::string& id, const json& seen) {
+  json a = annotation(id, 423.0);
+  a["position"] = "supine";
+  if (!seen.is_null())
+    a["other_position"] = {{"series", "0123456789abcdef"}, {"position", "prone"}, {"seen", seen}};
+  return a;
+}
+
+TEST(FindingsReport, TheVerdictInTheOtherPositionIsStated) {
+  const FindingsReport r = findings_report(
+      {compared("a1", true), compared("a2", false), compared("a3", nullptr)}, two_segments(), {});
+  ASSERT_EQ(r.findings.size(), 3u);
+  EXPECT_EQ(r.findings[0].position, "supine");
+  ASSERT_TRUE(r.findings[0].other_position);
+  EXPECT_EQ(r.findings[0].other_position->series, "0123456789abcdef");
+  EXPECT_EQ(r.findings[0].other_position->position, "prone");
+  EXPECT_TRUE(r.findings[0].other_position->seen);
+  EXPECT_FALSE(r.findings[1].other_position->seen);
+  EXPECT_FALSE(r.findings[2].other_position);
+  EXPECT_EQ(finding_positions_text(r.findings[0]), "seen on supine and prone");
+  EXPECT_EQ(finding_positions_text(r.findings[1]), "supine only: not seen prone");
+  EXPECT_EQ(finding_positions_text(r.findings[2]), "");
+  const auto lines = findings_report_lines(r);
+  EXPECT_EQ(lines[1],
+            "1. polyp: 42.3 cm from the anal verge (segment 1), not measured, C-RADS none "
+            "(unmeasured), seen on supine and prone, by dr a");
+  EXPECT_NE(lines[2].find(", supine only: not seen prone, by dr a"), std::string::npos) << lines[2];
+  EXPECT_EQ(lines[3].find("seen"), std::string::npos) << lines[3];
+  // Series without PatientPosition: the verdict still stands, in neutral words.
+  json unknown = compared("a4", false);
+  unknown.erase("position");
+  unknown["other_position"].erase("position");
+  EXPECT_EQ(finding_positions_text(findings_report({unknown}, two_segments(), {}).findings[0]),
+            "this series only: not seen the other series");
+}
+
 TEST(FindingsReport, BadAnnotationsAreRefusedByNameAndField) {
   json no_segment = annotation("a7", 10.0);
   no_segment.erase("segment");
@@ -143,6 +181,10 @@ TEST(FindingsReport, BadAnnotationsAreRefusedByNameAndField) {
       << message(no_segment);
   EXPECT_NE(message(bad_size).find("'size.mm' must be a number"), std::string::npos);
   EXPECT_THROW(findings_report({unknown_segment}, two_segments(), {}), InvalidInputError);
+  json bad_verdict = compared("a10", "yes");
+  EXPECT_NE(message(bad_verdict).find("'other_position.seen' must be true or false"),
+            std::string::npos)
+      << message(bad_verdict);
   EXPECT_THROW(findings_report({json::array()}, two_segments(), {}), InvalidInputError);
 }
 

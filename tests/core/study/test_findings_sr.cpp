@@ -1,7 +1,8 @@
 // The findings report as a DICOM Comprehensive SR (core/study/findings_sr.hpp through
 // core/io/structured_report.hpp): a fabricated report of three findings, a gap and an unflattened
 // segment is written, validated with dciodvfy (no errors), and read back with DCMTK: every
-// finding's numbers, codes, comment and key image references are the report's.
+// finding's numbers, codes, comment, verdict in the other position and key image references are
+// the report's.
 #include "core/study/findings_sr.hpp"
 
 #include <gtest/gtest.h>
@@ -44,7 +45,14 @@ FindingsReport fabricated_report() {
   sized["comment"] = "sessile, 2 o'clock";
   sized["anatomy"] = "sigmoid";
   sized["from_anal_verge_mm"] = 241.5;
+  // Looked for in the exam's other position: seen there (the first), not seen (the second); the
+  // mass was not compared.
+  sized["position"] = "supine";
+  sized["other_position"] = {{"series", "3123456789abcdef"}, {"position", "prone"}, {"seen", true}};
   json unmeasured = finding("1123456789abcdef", 1, 612.0);
+  unmeasured["position"] = "supine";
+  unmeasured["other_position"] = {
+      {"series", "3123456789abcdef"}, {"position", "prone"}, {"seen", false}};
   json mass = finding("2123456789abcdef", 3, 1304.75);
   mass["size"] = {{"mm", 35.5}};
   mass["mass"] = true;
@@ -136,6 +144,12 @@ TEST(FindingsSr, PassesDciodvfyAndReadsBackAsTheReport) {
   EXPECT_EQ(findings[0]->one("121106", "DCM")->text, "sessile, 2 o'clock");
   EXPECT_FALSE(findings[1]->one("121106", "DCM"));
   EXPECT_EQ(findings[2]->one("CRADS", kColonflatScheme)->code, "112244");
+  // The verdict in the other position, as a private TEXT item under its finding.
+  ASSERT_TRUE(findings[0]->one("POSITIONS", kColonflatScheme));
+  EXPECT_EQ(findings[0]->one("POSITIONS", kColonflatScheme)->text, "seen on supine and prone");
+  ASSERT_TRUE(findings[1]->one("POSITIONS", kColonflatScheme));
+  EXPECT_EQ(findings[1]->one("POSITIONS", kColonflatScheme)->text, "supine only: not seen prone");
+  EXPECT_FALSE(findings[2]->one("POSITIONS", kColonflatScheme));
 
   // Both gaps and the unflattened segment are stated with where they start and their length.
   const auto not_shown = root.all("NOTSHOWN", kColonflatScheme);

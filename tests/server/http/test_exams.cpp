@@ -263,6 +263,99 @@ TEST_F(Exams, BadQueriesAreProblemsThatSayWhatIsWrong) {
                  "no exam");
 }
 
+// Issue 16's done-when: a polyp submerged in one scan is found in the other and the report says
+// so. A reader marks a truth polyp that is in air on the supine scan and under fluid on the prone
+// one, looks where correspond predicts it on the prone images — the same polyp's wall lies there —
+// and confirms it; the report of the supine series then says it was seen in both positions.
+TEST_F(Exams, APolypSubmergedProneIsConfirmedAndTheReportSaysSeenOnBoth) {
+  auto c = server_->client();
+  const auto supine_truth = phantom::read_truth(phantom(PatientPosition::kSupine) / "truth.json");
+  const auto prone_truth = phantom::read_truth(phantom(PatientPosition::kProne) / "truth.json");
+  const phantom::PolypTruth* polyp = nullptr;
+  const phantom::PolypTruth* twin = nullptr;
+  for (const phantom::PolypTruth& p : supine_truth.polyps)
+    for (const phantom::PolypTruth& q : prone_truth.polyps)
+      if (!polyp && p.id == q.id && !p.submerged && q.submerged) polyp = &p, twin = &q;
+  ASSERT_TRUE(polyp) << "seed 1 has no polyp in air supine and submerged prone";
+  const std::string supine = series("supine"), prone = series("prone");
+  const std::string annotations = "/api/v1/studies/" + supine + "/annotations";
+
+  const json at =
+      get_json("/api/v1/studies/" + supine + "/locate?" + query_point(polyp->center_lps));
+  json finding = {{"segment", at["segment"]},
+                  {"u", at["u"]},
+                  {"v", at["v"]},
+                  {"label", "polyp " + std::to_string(polyp->id)}};
+  auto r = c.Post(annotations, finding.dump(), "application/json");
+  ASSERT_TRUE(r && r->status == 201) << (r ? r->body : "no response");
+  const json marked = body_json(r);
+  EXPECT_EQ(marked["position"], "supine");
+  EXPECT_FALSE(marked.contains("other_position"));
+
+  // The predicted region on the prone images holds the submerged polyp.
+  const json q = get_json(api("/correspond?from=" + supine + "&segment=" + at["segment"].dump() +
+                              "&u=" + at["u"].dump() + "&v=" + at["v"].dump()));
+  ASSERT_TRUE(q["visible"].get<bool>()) << q.dump();
+  EXPECT_LE(distance(q["position_lps"], twin->center_lps), 10.0) << q.dump();
+
+  finding["other_position"] = {{"series", prone}, {"seen", true}};
+  const std::string one = annotations + "/" + marked["id"].get<std::string>();
+  r = c.Put(one, finding.dump(), "application/json");
+  ASSERT_TRUE(r && r->status == 200) << (r ? r->body : "no response");
+  EXPECT_EQ(body_json(r)["other_position"],
+            json({{"series", prone}, {"position", "prone"}, {"seen", true}}));
+
+  const json report = get_json("/api/v1/studies/" + supine + "/report");
+  const auto f = std::find_if(report["findings"].begin(), report["findings"].end(),
+                              [&](const json& x) { return x["id"] == marked["id"]; });
+  ASSERT_NE(f, report["findings"].end()) << report.dump();
+  EXPECT_EQ((*f)["positions"], "seen on supine and prone");
+  EXPECT_EQ((*f)["position"], "supine");
+  EXPECT_EQ((*f)["other_position"]["seen"], true);
+  const std::string line = report["text"][(*f)["number"].get<int>()];
+  EXPECT_NE(line.find("seen on supine and prone"), std::string::npos) << line;
+
+  // Rejected instead: "one position only", in the same words everywhere.
+  finding["other_position"]["seen"] = false;
+  r = c.Put(one, finding.dump(), "application/json");
+  ASSERT_TRUE(r && r->status == 200) << (r ? r->body : "no response");
+  const json rejected = get_json("/api/v1/studies/" + supine + "/report");
+  for (const json& x : rejected["findings"])
+    if (x["id"] == marked["id"]) EXPECT_EQ(x["positions"], "supine only: not seen prone");
+  EXPECT_EQ(c.Delete(one)->status, 204);
+}
+
+// A bad verdict is a 400 problem that names the field and what is wrong with it.
+TEST_F(Exams, ABadOtherPositionIsAProblemNamingTheField) {
+  auto c = server_->client();
+  const std::string supine = series("supine"), prone = series("prone");
+  const std::string annotations = "/api/v1/studies/" + supine + "/annotations";
+  const json at =
+      get_json("/api/v1/studies/" + supine + "/locate?" +
+               query_point(phantom::read_truth(phantom(PatientPosition::kSupine) / "truth.json")
+                               .polyps.front()
+                               .center_lps));
+  const size_t stored = get_json(annotations)["annotations"].size();
+  const auto post = [&](const json& other_position) {
+    const json body = {{"segment", at["segment"]},
+                       {"u", at["u"]},
+                       {"v", at["v"]},
+                       {"other_position", other_position}};
+    return c.Post(annotations, body.dump(), "application/json");
+  };
+  expect_problem(post("prone"), 400, "other_position must be an object");
+  expect_problem(post({{"seen", true}}), 400, "other_position must be an object");
+  expect_problem(post({{"series", "prone"}, {"seen", true}}), 400,
+                 "other_position.series must be a study id");
+  expect_problem(post({{"series", supine}, {"seen", true}}), 400,
+                 "other_position.series is this series");
+  expect_problem(post({{"series", "0123456789abcdef"}, {"seen", true}}), 400,
+                 "not a ready series of the exam");
+  expect_problem(post({{"series", prone}, {"seen", "yes"}}), 400,
+                 "other_position.seen must be true or false");
+  EXPECT_EQ(get_json(annotations)["annotations"].size(), stored) << "nothing stored";
+}
+
 // A series flattened again leaves its exam until it is ready again (its registration, of the old
 // flattening, dropped at once), then its pair is registered anew and corresponds as before.
 TEST_F(Exams, ASeriesFlattenedAgainIsRegisteredAgain) {

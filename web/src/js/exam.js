@@ -2,7 +2,8 @@
 // and the exam page, two series' flattened colons one above the other. A click on either puts
 // the cursor there and, on the other, the region where the same wall lies (the server's
 // correspond: a circle of its uncertainty radius); a finding marked on one is saved on that
-// series and its predicted region stays shown on the other, for the reader to confirm there.
+// series and its predicted region stays shown on the other, where the reader confirms it ("Seen
+// here") or rejects it ("Not seen"): the annotation's other_position, which the report states.
 import { getJson, sendJson, studyPath } from './api.js';
 import { FlatView } from './flat-view.js';
 
@@ -11,6 +12,28 @@ const cm = (mm) => (mm / 10).toFixed(1);
 
 function seriesName(series) {
   return series.position_name || series.position || series.series_description || series.id;
+}
+
+// The report's words for annotation `a`'s verdict, as core/study/findings_report's
+// finding_positions_text puts them (the postures the server stored with it).
+function verdictText(a) {
+  const here = a.position || 'this series', there = a.other_position.position || 'the other series';
+  return a.other_position.seen ? `seen on ${here} and ${there}` : `${here} only: not seen ${there}`;
+}
+
+// The class of a mark that shows a verdict: `base` plus seen or not-seen.
+function verdictClass(base, annotation) {
+  const verdict = annotation.other_position;
+  return verdict ? `${base} ${verdict.seen ? 'seen' : 'not-seen'}` : base;
+}
+
+// What a PUT of annotation `a` sends to keep it as it is: the fields the server reads, not those
+// it derives (the wall point, colon_mm, the postures).
+function annotationBody(a) {
+  const body = { segment: a.segment, u: a.u, v: a.v, label: a.label, author: a.author,
+                 comment: a.comment, mass: a.mass };
+  if (a.size) body.size = { from: a.size.from, to: a.size.to };
+  return body;
 }
 
 function registrationText(exam) {
@@ -50,6 +73,12 @@ export async function showExams(onError) {
   }
 }
 
+// Mark `key` of a view drawn again with another class (its place and radius kept).
+function restyle(view, key, className) {
+  const mark = view.marks.get(key);
+  if (mark) view.mark(key, mark.point, className, mark.radiusMm);
+}
+
 export class ExamView {
   constructor(onError) {
     this.onError = onError;
@@ -64,6 +93,14 @@ export class ExamView {
     document.querySelectorAll('[data-exam-tool]').forEach((b) =>
       b.addEventListener('click', () => this.setTool(b.dataset.examTool)));
     this.status = document.getElementById('exam-status');
+    this.findings = new Map();  // annotation id -> { k: the series it is on, annotation }
+    this.verdictBar = document.getElementById('exam-verdict');
+    this.verdictChoice = document.getElementById('exam-finding');
+    this.verdictChoice.addEventListener('change', () => this.select(this.verdictChoice.value));
+    document.getElementById('exam-seen').addEventListener('click', () =>
+      this.judge(true).catch(onError));
+    document.getElementById('exam-not-seen').addEventListener('click', () =>
+      this.judge(false).catch(onError));
   }
 
   setTool(name) {
@@ -86,17 +123,52 @@ export class ExamView {
     }));
     document.getElementById('study-title').textContent =
       `exam · ${this.series.map(seriesName).join(' / ')}`;
+    this.findings.clear();
+    this.verdictChoice.replaceChildren();
+    this.verdictBar.hidden = true;
     await Promise.all(this.series.map((series, k) => this.showFindings(k)));
   }
 
   // The findings already on series k, each with its predicted region on the other.
   async showFindings(k) {
     const { annotations } = await getJson(studyPath(this.series[k].id, '/annotations'));
-    for (const a of annotations) {
-      const point = { segment: a.segment, u: a.u, v: a.v };
-      this.views[k].mark(`finding-${a.id}`, point, 'finding');
-      await this.predict(k, point, `predicted-${a.id}`).catch(this.onError);
-    }
+    for (const a of annotations) await this.addFinding(k, a).catch(this.onError);
+  }
+
+  // Finding `a` of series k: its mark, its predicted region on the other series, and a place in
+  // the verdict bar's choice, where it becomes the finding the buttons judge.
+  async addFinding(k, a) {
+    this.findings.set(a.id, { k, annotation: a });
+    this.views[k].mark(`finding-${a.id}`, { segment: a.segment, u: a.u, v: a.v },
+                       verdictClass('finding', a));
+    const option = document.createElement('option');
+    option.value = a.id;
+    option.textContent = `${a.label || 'finding'} (${seriesName(this.series[k])})`;
+    this.verdictChoice.append(option);
+    this.select(a.id);
+    await this.predict(k, { segment: a.segment, u: a.u, v: a.v }, `predicted-${a.id}`);
+  }
+
+  select(id) {
+    this.current = id;
+    this.verdictChoice.value = id;
+    this.verdictBar.hidden = false;
+  }
+
+  // The reader's verdict on the current finding where the other series shows its predicted
+  // region: saved as the annotation's other_position (PUT keeps every other field as it was).
+  async judge(seen) {
+    const finding = this.findings.get(this.current);
+    if (!finding) return;
+    const { k, annotation } = finding;
+    const other = this.series[1 - k];
+    const body = { ...annotationBody(annotation), other_position: { series: other.id, seen } };
+    const saved = await sendJson('PUT', studyPath(this.series[k].id, `/annotations/${annotation.id}`),
+                                 body);
+    finding.annotation = saved;
+    restyle(this.views[k], `finding-${saved.id}`, verdictClass('finding', saved));
+    restyle(this.views[1 - k], `predicted-${saved.id}`, verdictClass('predicted', saved));
+    this.status.textContent = `${saved.label || 'finding'}: ${verdictText(saved)}`;
   }
 
   async clicked(k, point) {
@@ -104,8 +176,7 @@ export class ExamView {
       const label = document.getElementById('exam-label').value.trim() || 'finding';
       const a = await sendJson('POST', studyPath(this.series[k].id, '/annotations'),
                                { ...point, label });
-      this.views[k].mark(`finding-${a.id}`, point, 'finding');
-      await this.predict(k, point, `predicted-${a.id}`);
+      await this.addFinding(k, a);
       return;
     }
     this.views[k].mark('cursor', point, 'marker');
@@ -127,7 +198,9 @@ export class ExamView {
       return;
     }
     const target = { segment: q.segment, u: q.u, v: q.v };
-    view.mark(key, target, key === 'cursor' ? 'predicted cursor' : 'predicted',
+    const finding = this.findings.get(key.replace(/^predicted-/, ''));
+    view.mark(key, target, key === 'cursor' ? 'predicted cursor'
+                                            : verdictClass('predicted', finding?.annotation || {}),
               q.uncertainty_mm / view.wallScaleAt(target));
     view.goTo(target);
     this.status.textContent = `${name}: ${cm(q.colon_mm)} cm from the anal end, within ` +

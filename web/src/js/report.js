@@ -1,7 +1,7 @@
 // A printable page of one study's findings report (GET /api/v1/studies/{id}/report: the same
 // typed report the export writes as DICOM SR and SC page): per finding where, how large, its
-// C-RADS category, the reader's comment and its key images; the exam's category; the colon no
-// flattened image shows.
+// C-RADS category, the reader's comment, whether it was seen in the exam's other position (supine
+// and prone) and its key images; the exam's category; the colon no flattened image shows.
 import { getJson, imageUrl, studyPath } from './api.js';
 
 const id = location.hash.slice(1);
@@ -40,6 +40,8 @@ function findingCell(item) {
   td.append(element('div', item.label || 'finding', 'label'));
   if (item.mass) td.append(element('div', 'declared a mass'));
   if (item.comment) td.append(element('div', item.comment, 'comment'));
+  // The reader's verdict in the other position, in the report's words; none when not compared.
+  if (item.positions) td.append(element('div', item.positions, 'positions'));
   if (item.author) td.append(element('div', `by ${item.author}`, 'author'));
   return td;
 }
