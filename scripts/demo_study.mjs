@@ -1,7 +1,9 @@
-// Part of scripts/demo.sh: asks a running `colonflat serve` to compute the phantom's study
-// through the public API, shows its progress, and prints the viewer's URL when it is ready.
-//   node scripts/demo_study.mjs http://127.0.0.1:8080 phantom/ct.nii.gz
-const [base, input] = process.argv.slice(2);
+// Part of scripts/demo.sh: asks a running `colonflat serve` to compute the phantom's series
+// through the public API (the supine scan and the prone scan of the same patient: one exam),
+// shows their progress, and prints the viewer's URLs when they are ready and registered.
+//   node scripts/demo_study.mjs http://127.0.0.1:8080 supine:phantom/dicom prone:phantom-prone/dicom
+const [base, ...inputs] = process.argv.slice(2);
+const sleep = (ms) => new Promise((done) => setTimeout(done, ms));
 
 async function call(path, init) {
   const response = await fetch(base + path, init);
@@ -10,33 +12,60 @@ async function call(path, init) {
   return body;
 }
 
+// The series of `position:path` already on the server (an earlier demo's), or a new one.
+async function studyOf(input, studies) {
+  const [position, path] = input.split(':');
+  const known = studies.find((s) => s.status === 'ready' && s.position_name === position);
+  if (known) return known;
+  return call('/api/v1/studies', {
+    method: 'POST', headers: { 'Content-Type': 'application/json' },
+    body: JSON.stringify({ path }),
+  });
+}
+
+function bar(fraction) {
+  return '#'.repeat(Math.round(20 * fraction)).padEnd(20, '.');
+}
+
 async function main() {
   for (let i = 0; i < 100; ++i) {  // the server is starting
     try {
       await fetch(base + '/healthz');
       break;
     } catch {
-      await new Promise((done) => setTimeout(done, 100));
+      await sleep(100);
     }
   }
   const { studies } = await call('/api/v1/studies');
-  let study = studies.find((s) => s.input_name === input.split('/').pop() && s.status !== 'failed');
-  if (!study) {
-    study = await call('/api/v1/studies', {
-      method: 'POST', headers: { 'Content-Type': 'application/json' },
-      body: JSON.stringify({ path: input }),
-    });
-  }
+  let series = [];
+  for (const input of inputs) series.push(await studyOf(input, studies));
   for (;;) {
-    study = await call(`/api/v1/studies/${study.id}`);
-    const bar = '#'.repeat(Math.round(30 * study.progress)).padEnd(30, '.');
-    process.stdout.write(`\rstudy ${study.id}: [${bar}] ${study.status} ${study.stage || ''}`.padEnd(90));
-    if (study.status === 'ready' || study.status === 'failed') break;
-    await new Promise((done) => setTimeout(done, 300));
+    series = await Promise.all(series.map((s) => call(`/api/v1/studies/${s.id}`)));
+    const line = series.map((s) => `${s.position_name || s.id}: [${bar(s.progress)}] ${s.status}`);
+    process.stdout.write(`\r${line.join('  ')}`.padEnd(100));
+    if (series.every((s) => s.status === 'ready' || s.status === 'failed')) break;
+    await sleep(500);
   }
   process.stdout.write('\n');
-  if (study.status === 'failed') throw new Error(`the study failed: ${study.error}`);
-  console.log(`viewer: ${base}/#/study/${study.id}   (Ctrl-C stops the server)`);
+  const failed = series.find((s) => s.status === 'failed');
+  if (failed) throw new Error(`a series failed: ${failed.error?.detail || failed.error}`);
+  for (const s of series) console.log(`viewer (${s.position_name || 'series'}): ${base}/#/study/${s.id}`);
+  const examId = series[0].exam;
+  if (series.length > 1 && examId) {
+    for (;;) {
+      const exam = await call(`/api/v1/exams/${examId}`);
+      const r = exam.registrations[0];
+      process.stdout.write(`\rregistering: [${bar(r ? r.progress : 0)}] ${r ? r.status : 'queued'}`.padEnd(60));
+      if (exam.status !== 'registering') {
+        process.stdout.write('\n');
+        if (exam.status === 'failed') throw new Error(`the registration failed: ${r?.error?.detail}`);
+        break;
+      }
+      await sleep(300);
+    }
+    console.log(`viewer (the exam, supine above prone): ${base}/#/exam/${examId}`);
+  }
+  console.log('(Ctrl-C stops the server)');
 }
 
 main().catch((e) => {
