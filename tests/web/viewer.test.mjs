@@ -656,6 +656,13 @@ describe('an exam in the viewer: supine above prone', { timeout: 900000 }, () =>
     await page.locator('#exam-view-1 .marker[data-key="cursor"]').first().waitFor();
     await page.locator('#exam-view-0 .predicted.cursor[data-key="cursor"]').first().waitFor();
     assert.match(await page.locator('#exam-status').innerText(), /^supine: /);
+    // each series' endoluminal view: at the click on prone, at the corresponding wall on supine
+    for (const id of ['#exam-3d-0', '#exam-3d-1']) {
+      await page.locator(id).waitFor();
+      await eventually(async () => (await page.locator(id).evaluate((img) => img.naturalWidth)) === 256,
+                       `${id} shows a 256-pixel view`, 60);
+    }
+    await page.screenshot({ path: path.join(output, '23-exam-linked-3d.png') });
   });
 
   it('logged no console errors', () => {

@@ -4,7 +4,7 @@
 // correspond: a circle of its uncertainty radius); a finding marked on one is saved on that
 // series and its predicted region stays shown on the other, where the reader confirms it ("Seen
 // here") or rejects it ("Not seen"): the annotation's other_position, which the report states.
-import { getJson, sendJson, studyPath } from './api.js';
+import { getJson, imageUrl, sendJson, studyPath } from './api.js';
 import { FlatView } from './flat-view.js';
 
 const examPath = (id, rest = '') => `/api/v1/exams/${id}${rest}`;
@@ -93,6 +93,7 @@ export class ExamView {
     document.querySelectorAll('[data-exam-tool]').forEach((b) =>
       b.addEventListener('click', () => this.setTool(b.dataset.examTool)));
     this.status = document.getElementById('exam-status');
+    this.view3dGeneration = [0, 0];
     this.findings = new Map();  // annotation id -> { k: the series it is on, annotation }
     this.verdictBar = document.getElementById('exam-verdict');
     this.verdictChoice = document.getElementById('exam-finding');
@@ -181,7 +182,20 @@ export class ExamView {
     }
     this.views[k].mark('cursor', point, 'marker');
     this.views[1 - k].unmark('cursor');
-    await this.predict(k, point, 'cursor');
+    await Promise.all([this.show3d(k, point), this.predict(k, point, 'cursor')]);
+  }
+
+  // Series k's endoluminal view looking at its wall point `point` (the linked 3D view); the
+  // newest request wins when clicks come faster than the renders.
+  async show3d(k, point) {
+    const generation = ++this.view3dGeneration[k];
+    const query = this.views[k].pointQuery(point);
+    const url = await imageUrl(studyPath(this.series[k].id, `/view3d${query}&width=256&height=256`));
+    const image = document.getElementById(`exam-3d-${k}`);
+    if (generation !== this.view3dGeneration[k]) return URL.revokeObjectURL(url);
+    if (image.src.startsWith('blob:')) URL.revokeObjectURL(image.src);
+    image.src = url;
+    image.hidden = false;
   }
 
   // Where series k's point lies on the other series: a region of the uncertainty radius (wall mm
@@ -205,5 +219,6 @@ export class ExamView {
     view.goTo(target);
     this.status.textContent = `${name}: ${cm(q.colon_mm)} cm from the anal end, within ` +
                               `${q.uncertainty_mm.toFixed(1)} mm`;
+    if (key === 'cursor') await this.show3d(other, target);  // the 3D view flies there too
   }
 }
