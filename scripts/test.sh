@@ -18,10 +18,18 @@ if [[ "${COLONFLAT_SKIP_SANITIZERS:-0}" != 1 ]]; then
   # OpenImageIO's PNG reader leaks one error string on a corrupt file (see the file): not ours.
   export LSAN_OPTIONS=suppressions=$PWD/tests/core/render/lsan.supp
   # LeakSanitizer's exit-time scan now and then crashes in its own tracer ("Tracer caught signal
-  # 11") while llvmpipe's worker threads wind down, after the test itself passed — only while
-  # other tests load the machine (0 of 8 serial runs, 2 of 2 in a parallel pass): a test that
-  # fails is run once more, then the ones still failing up to three times alone, and they fail
-  # the suite only if they fail every time.
-  ctest --test-dir build-asan --output-on-failure -j "$(nproc)" -L unit --repeat until-pass:2 ||
-    ctest --test-dir build-asan --output-on-failure -L unit --rerun-failed --repeat until-pass:3
+  # 11", "LeakSanitizer has encountered a fatal error") while llvmpipe's worker threads wind
+  # down, after the test itself passed: a test that fails is run once more, then the ones still
+  # failing up to three times alone. Where every failure left is that crash — no leak report,
+  # so the leak scan never ran — they run once more without the leak scan: ASan's and UBSan's
+  # checks still hold, and a leak report anywhere still fails the suite.
+  asan_unit() { ctest --test-dir build-asan --output-on-failure -L unit "$@"; }
+  log=build-asan/Testing/Temporary/LastTest.log
+  asan_unit -j "$(nproc)" --repeat until-pass:2 ||
+    asan_unit --rerun-failed --repeat until-pass:3 || {
+      grep -q "LeakSanitizer has encountered a fatal error" "$log" &&
+        ! grep -q "detected memory leaks" "$log" &&
+        echo "test.sh: only LeakSanitizer's tracer crashed: once more without the leak scan" &&
+        ASAN_OPTIONS=${ASAN_OPTIONS/detect_leaks=1/detect_leaks=0} asan_unit --rerun-failed
+    }
 fi
