@@ -13,6 +13,20 @@
 
 namespace colonflat::testing {
 
+/// Moves `data` (a server's data directory, the server stopped) into the cache at `cached`,
+/// atomically: a copy is renamed into place; if another test process published first, its copy
+/// is kept.
+inline void publish_cached_directory(const std::filesystem::path& data,
+                                     const std::filesystem::path& cached) {
+  namespace fs = std::filesystem;
+  const fs::path tmp = temporary_sibling(cached);
+  fs::copy(data, tmp, fs::copy_options::recursive);
+  std::error_code ec;
+  fs::rename(tmp, cached, ec);
+  if (ec) fs::remove_all(tmp, ec);
+  fs::remove_all(data);
+}
+
 /// Directory holding ct.nii.gz, labels.nii.gz, dicom/ and truth.json of the small phantom.
 /// `position`: the supine scan, or the prone scan of the same patient.
 inline std::filesystem::path small_phantom_dir(

@@ -140,12 +140,7 @@ class Exams : public ::testing::Test {
         exam, [](const json& e) { return e["status"] != "registering"; }, 600);
     delete server_;
     server_ = nullptr;
-    const fs::path tmp = temporary_sibling(cached);
-    fs::copy(dir_->path() / "data", tmp, fs::copy_options::recursive);
-    std::error_code ec;
-    fs::rename(tmp, cached, ec);  // another test process may have won the race: use its copy
-    if (ec) fs::remove_all(tmp, ec);
-    fs::remove_all(dir_->path() / "data");
+    testing::publish_cached_directory(dir_->path() / "data", cached);
   }
   // The series of the exam scanned in `position_name` ("supine", "prone").
   static std::string series(const std::string& position_name) {

@@ -79,12 +79,7 @@ class Service : public ::testing::Test {
     wait_ready(body_json(r)["id"].get<std::string>());
     delete server_;
     server_ = nullptr;
-    const fs::path tmp = temporary_sibling(cached);
-    fs::copy(dir_->path() / "data", tmp, fs::copy_options::recursive);
-    std::error_code ec;
-    fs::rename(tmp, cached, ec);  // another test process may have won the race: use its copy
-    if (ec) fs::remove_all(tmp, ec);
-    fs::remove_all(dir_->path() / "data");
+    testing::publish_cached_directory(dir_->path() / "data", cached);
   }
   static void start() {
     server_ = new ServerProcess({"--data", (dir_->path() / "data").string(), "--import-root",
