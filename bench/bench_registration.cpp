@@ -41,6 +41,18 @@ fs::path flattened_scan(const fs::path& dir, phantom::PhantomSize size, uint32_t
   return scan / "study";
 }
 
+// One polyp's line: what it is, where, and how far off its correspondence is.
+void print_polyp(const testing::PolypMatch& m, const phantom::PhantomTruth& supine) {
+  const auto p = std::find_if(supine.polyps.begin(), supine.polyps.end(),
+                              [&](const auto& q) { return q.id == m.id; });
+  std::printf("      polyp %2d %-12s %4.1f mm at %5.0f mm%s%s: error %5.1f mm, naive %5.1f mm, "
+              "radius %4.1f mm\n",
+              m.id, phantom::to_string(p->kind).c_str(), 2 * p->radius_mm, p->arclength_mm,
+              m.submerged_supine ? ", submerged supine" : "",
+              m.submerged_prone ? ", submerged prone" : "", m.error_mm, m.naive_mm,
+              m.uncertainty_mm);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -74,6 +86,7 @@ int main(int argc, char** argv) {
       errors.push_back(m.error_mm), naive.push_back(m.naive_mm);
       within += m.error_mm <= m.uncertainty_mm;
       all.push_back(m.error_mm), all_naive.push_back(m.naive_mm);
+      print_polyp(m, ts);
     }
     const double med = testing::quantile(errors, 0.5), naive_med = testing::quantile(naive, 0.5);
     std::printf("%-5u %7zu %6.1f mm %5.1f mm %6.1f mm %11.2f %5d/%zu %7.2f s\n", seed,

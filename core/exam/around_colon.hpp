@@ -3,8 +3,9 @@
 // series' flattened image starts its circumference at its own cut, and the mobile parts roll
 // between positions, so B's angle is A's plus an offset φ that varies slowly along the colon.
 // In windows along A's colon, the circular cross-correlation of A's relief with B's (B's rows
-// taken through the along map) peaks at φ; the peaks are unwrapped, windows whose peak is weak
-// or disagrees with its neighbours give way to them, and the profile is smoothed. The "around"
+// taken through the along map) peaks at φ; the path through the windows' correlations that
+// gains most with least change (dynamic programming) picks each window's peak, windows whose
+// peak is weak give way to their neighbours, and the profile is smoothed. The "around"
 // residual is the RMS, in mm on the wall, of the accepted windows' peaks about the profile.
 #include <nlohmann/json.hpp>
 #include <vector>
@@ -36,6 +37,14 @@ struct AroundOptions {
   double step_mm = 20;    ///< between window centres
   double min_peak = 0.2;  ///< normalised correlation below this: no estimate there
   double smooth_mm = 60;  ///< the profile's smoothing window
+  /// What a change of the rotation between neighbouring windows costs the path through the
+  /// windows' correlations, in normalised correlation per radian²: 4 lets the roll of a mobile
+  /// part (tens of degrees over 10 cm) through, and holds back a jump of 20° from one window to
+  /// the next unless it gains half a perfect correlation.
+  double stiffness = 4;
+  /// A window counts only where the path's peak is at least this fraction of the window's
+  /// best: elsewhere its strongest pattern lies at an angle its neighbours do not support.
+  double path_peak_fraction = 0.8;
 };
 
 struct AroundResult {

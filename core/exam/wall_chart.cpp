@@ -134,20 +134,32 @@ ChartSegment chart_segment_from_json(const nlohmann::json& json) {
   return s;
 }
 
+double WallChart::row_with_wall(double colon_mm) const {
+  const double y = std::clamp(colon_mm / row_mm_, 0.0, double(rows_ - 1));
+  // A segment's end vertex lies on its last row or a fraction of a row before it: a point
+  // within a row of the segment's end is its wall's last row.
+  for (size_t k = 0; k < segments_.size() && k < wall_rows_.size(); ++k)
+    if (y >= wall_rows_[k].first - 1 && y <= wall_rows_[k].second + 1)
+      return std::clamp(y, double(wall_rows_[k].first), double(wall_rows_[k].second));
+  return y;
+}
+
 std::optional<Vector3d> WallChart::bilinear(const std::vector<Vector3f>& field,
                                             const ChartPoint& p) const {
   if (field.empty()) return std::nullopt;
   const double x = wrap_angle(p.theta) / kTwoPi * columns_ - 0.5;
-  const double y = std::clamp(p.colon_mm / row_mm_, 0.0, double(rows_ - 1));
-  const int x0 = int(std::floor(x)), y0 = std::min(int(y), rows_ - 2 < 0 ? 0 : rows_ - 2);
+  const double y = row_with_wall(p.colon_mm);
+  const int x0 = int(std::floor(x)), y0 = std::min(int(y), std::max(0, rows_ - 2));
   const double fx = x - x0, fy = rows_ > 1 ? y - y0 : 0;
   Vector3d sum = Vector3d::Zero();
   for (int dy = 0; dy < 2; ++dy)
     for (int dx = 0; dx < 2; ++dx) {
+      const double weight = (dx ? fx : 1 - fx) * (dy ? fy : 1 - fy);
+      if (weight == 0) continue;  // a corner beyond the last row or column weighs nothing
       const int r = std::min(y0 + dy, rows_ - 1), c = ((x0 + dx) % columns_ + columns_) % columns_;
-      if (!covered(r, c)) return std::nullopt;
-      sum += (dx ? fx : 1 - fx) * (dy ? fy : 1 - fy) *
-             field[size_t(r) * size_t(columns_) + size_t(c)].cast<double>();
+      const Vector3f& value = field[size_t(r) * size_t(columns_) + size_t(c)];
+      if (std::isnan(value.x())) return std::nullopt;
+      sum += weight * value.cast<double>();
     }
   return sum;
 }
@@ -163,23 +175,23 @@ std::optional<Vector3d> WallChart::inward_lps(const ChartPoint& p) const {
 }
 
 std::optional<Eigen::Matrix3d> WallChart::frame_lps(const ChartPoint& p) const {
-  const double dt = kTwoPi / columns_;
-  // One-sided at a segment's ends, where the row beyond holds no wall.
-  auto along_at = [&](double c) {
-    const auto q = position_lps({p.theta, c});
-    return q ? q : position_lps(p);
+  // The centerline's direction from its points a few rows either side: one-sided at a
+  // segment's ends, where the rows beyond hold no wall.
+  constexpr double kRows = 3;
+  auto axis_at = [&](double c) {
+    const auto q = bilinear(axis_, {p.theta, c});
+    return q ? q : bilinear(axis_, p);
   };
-  const auto ahead = along_at(p.colon_mm + row_mm_), behind = along_at(p.colon_mm - row_mm_);
-  const auto left = position_lps({p.theta + dt, p.colon_mm}),
-             right = position_lps({p.theta - dt, p.colon_mm}), inward = inward_lps(p);
-  if (!ahead || !behind || !left || !right || !inward) return std::nullopt;
-  const Vector3d along = *ahead - *behind, around = *left - *right;
-  if (along.norm() == 0 || around.norm() == 0) return std::nullopt;
+  const auto ahead = axis_at(p.colon_mm + kRows * row_mm_),
+             behind = axis_at(p.colon_mm - kRows * row_mm_), inward = inward_lps(p);
+  if (!ahead || !behind || !inward) return std::nullopt;
+  const Vector3d along = *ahead - *behind;
+  const Vector3d normal = *inward - inward->dot(along.normalized()) * along.normalized();
+  if (along.norm() == 0 || normal.norm() < 1e-6) return std::nullopt;
   Eigen::Matrix3d frame;
   frame.col(0) = along.normalized();
-  frame.col(1) = (around - around.dot(frame.col(0)) * frame.col(0)).normalized();
-  frame.col(2) = frame.col(0).cross(frame.col(1));
-  if (frame.col(2).dot(*inward) < 0) frame.col(1) *= -1, frame.col(2) *= -1;
+  frame.col(2) = normal.normalized();
+  frame.col(1) = frame.col(2).cross(frame.col(0));
   return frame;
 }
 
@@ -207,6 +219,22 @@ void fill_small_holes(std::vector<float>& radial, std::vector<Vector3f>& positio
   }
 }
 
+// The first and last row of `segment`'s span that its raster put wall on.
+std::pair<int, int> rows_with_wall(const std::vector<float>& radial, int columns,
+                                   const ChartSegment& segment, double row_mm) {
+  const int rows = int(radial.size() / size_t(columns));
+  std::pair<int, int> out{std::max(0, int(std::floor(segment.start_mm / row_mm)) - 1),
+                          std::min(rows - 1, int(std::ceil(segment.end_mm / row_mm)) + 1)};
+  auto has_wall = [&](int r) {
+    for (int c = 0; c < columns; ++c)
+      if (!std::isnan(radial[size_t(r) * size_t(columns) + size_t(c)])) return true;
+    return false;
+  };
+  while (out.first < out.second && !has_wall(out.first)) ++out.first;
+  while (out.second > out.first && !has_wall(out.second)) --out.second;
+  return out;
+}
+
 }  // namespace
 
 WallChart wall_chart(const StudyWall& wall, const WallChartOptions& options) {
@@ -219,8 +247,9 @@ WallChart wall_chart(const StudyWall& wall, const WallChartOptions& options) {
   chart.rows_ = int(std::floor(chart.length_mm_ / options.row_mm)) + 1;
   const size_t cells = size_t(chart.rows_) * size_t(chart.columns_);
   std::vector<float> radial(cells, kNaN);
-  chart.position_.assign(cells, Vector3f::Zero());
-  chart.axis_.assign(cells, Vector3f::Zero());
+  // NaN where the raster puts no wall; a ragged row's wall still answers position lookups.
+  chart.position_.assign(cells, Vector3f::Constant(kNaN));
+  chart.axis_.assign(cells, Vector3f::Constant(kNaN));
 
   for (const StudyWall::Segment& seg : wall.segments) {
     const FlatMeshFile& flat = seg.flat;
@@ -264,6 +293,7 @@ WallChart wall_chart(const StudyWall& wall, const WallChartOptions& options) {
           chart.axis_[cell] = float(wa) * a.axis + float(wb) * b.axis + float(wc) * c.axis;
         }
     }
+    chart.wall_rows_.push_back(rows_with_wall(radial, chart.columns_, cs, options.row_mm));
     chart.segments_.push_back(std::move(cs));
   }
   fill_small_holes(radial, chart.position_, chart.axis_, chart.rows_, chart.columns_, 3);
@@ -302,6 +332,7 @@ WallChart wall_chart_from_relief(std::vector<float> relief, int rows, int column
   chart.radius_.assign(rows, 1.0f);
   ChartSegment s{1, kTwoPi, chart.length_mm_, 0, chart.length_mm_, {}, row_mm};
   for (int r = 0; r < rows; ++r) s.v_at.push_back(r * row_mm);
+  chart.wall_rows_.push_back({0, rows - 1});
   chart.segments_.push_back(std::move(s));
   return chart;
 }

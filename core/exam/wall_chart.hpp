@@ -56,7 +56,9 @@ class WallChart {
   /// The row's median distance of the wall from the centerline (mm): the lumen's radius
   /// there; NaN in gaps.
   [[nodiscard]] const std::vector<float>& radius() const { return radius_; }
-  /// True where the cell holds wall.
+  /// True where the cell holds relief to match by: wall, in a row the flattened image covers
+  /// (at least ¾ of it). A segment's ragged end rows are not covered but their wall still
+  /// answers position_lps, inward_lps and frame_lps.
   [[nodiscard]] bool covered(int row, int column) const;
 
   /// The segment whose flattened image shows colon mm `colon_mm`; nullptr in a gap.
@@ -70,20 +72,26 @@ class WallChart {
   /// The unit direction from the wall at p towards the centerline (into the lumen); nullopt as
   /// position_lps.
   [[nodiscard]] std::optional<Eigen::Vector3d> inward_lps(const ChartPoint& p) const;
-  /// The wall's local frame at p (orthonormal columns: along the colon, around it, the normal
-  /// into the lumen), from the chart's positions a row and a column either side: what carries
-  /// an offset from the wall (a polyp's head above its foot) from one series to the other.
-  /// nullopt where a neighbour holds no wall.
+  /// The tube's frame at p (orthonormal, right-handed columns: along the centerline, around
+  /// it, and into the lumen: from the wall towards the centerline, square to it): what carries
+  /// an offset from the wall (a polyp's head above its foot) from one series to the other. The
+  /// tube's and not the wall surface's own normal: at a polyp's foot or on a fold the surface
+  /// turns within a millimetre, the tube does not. nullopt where p holds no wall or the
+  /// centerline there has no direction.
   [[nodiscard]] std::optional<Eigen::Matrix3d> frame_lps(const ChartPoint& p) const;
 
  private:
   friend WallChart wall_chart(const StudyWall&, const WallChartOptions&);
   friend WallChart wall_chart_from_relief(std::vector<float>, int, int, double);
+  // The row coordinate (fractional) of colon mm `colon_mm`, held within its segment's rows
+  // with wall.
+  [[nodiscard]] double row_with_wall(double colon_mm) const;
   [[nodiscard]] std::optional<Eigen::Vector3d> bilinear(const std::vector<Eigen::Vector3f>& field,
                                                         const ChartPoint& p) const;
   int rows_ = 0, columns_ = 0;
   double row_mm_ = 1, length_mm_ = 0;
   std::vector<ChartSegment> segments_;
+  std::vector<std::pair<int, int>> wall_rows_;  // each segment's first and last row with wall
   std::vector<float> relief_, radius_;
   std::vector<Eigen::Vector3f> position_, axis_;  // the wall point, its centerline point
 };

@@ -45,6 +45,27 @@ TEST(AroundColon, RecoversTheCutOffsetAndTheRollOfAMobilePart) {
   EXPECT_GT(r.accepted, r.windows * 3 / 4);
 }
 
+TEST(AroundColon, HoldsTheRotationWhereAStrongPeakJumpsAtTheEnd) {
+  // B's last 60 mm show A's wall turned 90° further than the cut offset (as an end cap can,
+  // where the relief is the centerline's offset from the lumen's centre): the wall's roll does
+  // not jump 90° within 60 mm, so the profile must hold the offset there.
+  const double length = 600, offset = 40 * kDeg;
+  const int columns = 128, rows = int(length) + 1, turned = columns / 4;
+  const auto folds = random_folds(length, 5);
+  const WallChart a = chart_through(folds, length, columns, identity_map());
+  const WallChart moved = chart_through(folds, length, columns, moved_map(0, 1, 1, offset, 0));
+  std::vector<float> relief = moved.relief();
+  for (int r = rows - 60; r < rows; ++r)
+    for (int c = 0; c < columns; ++c)
+      relief[size_t(r) * columns + (c + turned) % columns] = moved.relief(r, c);
+  const WallChart b = wall_chart_from_relief(relief, rows, columns, 1.0);
+  const AroundResult r = align_around_colon(a, b, ArcMap({0, length}, {0, length}), 25);
+  double worst = 0;
+  for (double s = 40; s <= length; s += 10)
+    worst = std::max(worst, std::abs(std::remainder(r.profile(s) - offset, 2 * std::numbers::pi)));
+  EXPECT_LT(worst, 8 * kDeg);
+}
+
 TEST(AroundColon, RefusesChartsOfDifferentColumns) {
   const WallChart a = chart_through(random_folds(100, 1), 100, 16, identity_map());
   const WallChart b = chart_through(random_folds(100, 1), 100, 32, identity_map());

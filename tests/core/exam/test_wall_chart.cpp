@@ -108,6 +108,22 @@ TEST(WallChart, LeavesACollapsedGapWithoutWall) {
   EXPECT_NEAR(p->z(), 190, 0.3);
 }
 
+TEST(WallChart, FramesTheTubeAlongAroundAndIntoTheLumen) {
+  const double radius = 20;
+  const WallChart chart = wall_chart(wall_of({cylinder(1, radius, 200, 0)}));
+  // the ends included: one-sided there, and a point within a row of the last one is its wall
+  for (double c : {0.0, 55.5, 199.7, 200.4})
+    for (double theta : {0.3, 2.0, 4.4}) {
+      const auto f = chart.frame_lps({theta, c});
+      ASSERT_TRUE(f) << theta << " " << c;
+      EXPECT_NEAR(f->col(0).dot(Vector3d::UnitZ()), 1, 1e-4);
+      EXPECT_NEAR(f->col(2).dot(Vector3d(-std::cos(theta), -std::sin(theta), 0)), 1, 1e-3);
+      EXPECT_NEAR(f->determinant(), 1, 1e-9);
+      EXPECT_LT((f->transpose() * *f - Eigen::Matrix3d::Identity()).norm(), 1e-9);
+    }
+  EXPECT_NEAR(chart.position_lps({1.0, 200.4})->z(), 200, 0.3);
+}
+
 TEST(WallChart, RefusesOptionsThatChartNothing) {
   const StudyWall wall = wall_of({cylinder(1, 15, 50, 0)});
   EXPECT_THROW((void)wall_chart(wall, {0, 128}), InvalidInputError);
