@@ -28,16 +28,21 @@ std::string required_uid(const json& request, const char* key) {
 
 }  // namespace
 
-DicomWebSource parse_dicomweb_source(const json& request,
-                                     const std::map<std::string, DicomWebEndpoint>& endpoints) {
+DicomWebStudy parse_dicomweb_study(const json& request,
+                                   const std::map<std::string, DicomWebEndpoint>& endpoints) {
   if (!request.is_object())
-    throw InvalidInputError("source.dicomweb must be {\"server\", \"study\", \"series\"}");
-  DicomWebSource s{required_string(request, "server"), required_uid(request, "study"),
-                   required_uid(request, "series")};
+    throw InvalidInputError("source.dicomweb must be {\"server\", \"study\"[, \"series\"]}");
+  DicomWebStudy s{required_string(request, "server"), required_uid(request, "study")};
   if (!endpoints.count(s.server))
     throw InvalidInputError("no DICOMweb server '" + s.server.substr(0, 80) +
                             "' is configured (colonflat serve --dicomweb NAME=URL)");
   return s;
+}
+
+DicomWebSource parse_dicomweb_source(const json& request,
+                                     const std::map<std::string, DicomWebEndpoint>& endpoints) {
+  const DicomWebStudy study = parse_dicomweb_study(request, endpoints);
+  return {study.server, study.study, required_uid(request, "series")};
 }
 
 void write_dicomweb_source(const fs::path& input_dir, const DicomWebSource& source) {

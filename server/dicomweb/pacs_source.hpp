@@ -22,6 +22,17 @@ struct DicomWebSource {
 DicomWebSource parse_dicomweb_source(const nlohmann::json& request,
                                      const std::map<std::string, DicomWebEndpoint>& endpoints);
 
+/// A study on a PACS whose every CT series is imported (an exam's supine, prone, decubitus).
+struct DicomWebStudy {
+  std::string server;  ///< the configured endpoint's name
+  std::string study;   ///< StudyInstanceUID
+};
+
+/// The request's `{"server": NAME, "study": UID}`. Throws InvalidInputError as
+/// parse_dicomweb_source does.
+DicomWebStudy parse_dicomweb_study(const nlohmann::json& request,
+                                   const std::map<std::string, DicomWebEndpoint>& endpoints);
+
 /// input_dir/source.json: written before the job is queued; read by the job.
 void write_dicomweb_source(const std::filesystem::path& input_dir, const DicomWebSource& source);
 /// Nothing if the study's input did not come from a PACS. Throws IoError if it is unreadable.

@@ -92,6 +92,21 @@ json ServiceContext::record(const StudyRecord& r) {
   return j;
 }
 
+StudyRecord ServiceContext::queue_study(
+    const std::string& input_name, const std::function<void(const std::filesystem::path&)>& fill) {
+  const StudyRecord r = store.create(input_name);
+  try {
+    std::error_code ec;
+    std::filesystem::create_directories(store.input_dir(r.id), ec);
+    fill(store.input_dir(r.id));
+  } catch (...) {
+    store.remove(r.id);
+    throw;
+  }
+  jobs.enqueue(r.id);
+  return *store.get(r.id);
+}
+
 void ServiceContext::forget(const std::string& id) {
   exams.forget(id);
   studies.forget(id);

@@ -1,7 +1,9 @@
 #pragma once
 // What every route of the service works with: the configuration, the store, the study and export
-// jobs, the open studies, the exams and their registrations, the render gate, the tile cache and the metrics. Routes (server/http/
-// routes/) only translate HTTP to calls on these and on core/.
+// jobs, the open studies, the exams and their registrations, the render gate, the tile cache and
+// the metrics. Routes (server/http/ routes/) only translate HTTP to calls on these and on core/.
+#include <filesystem>
+#include <functional>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -42,6 +44,10 @@ struct ServiceContext {
   /// Queues the studies a restart left queued or interrupted, and the exams' missing
   /// registrations.
   void recover();
+  /// A new study whose input directory `fill` prepares, queued for its job; its record. If
+  /// `fill` throws, the study is removed again and the error passes on.
+  StudyRecord queue_study(const std::string& input_name,
+                          const std::function<void(const std::filesystem::path&)>& fill);
   /// A study record as the API shows it: with study.json's summary when ready.
   nlohmann::json record(const StudyRecord& r);
   /// Drops what the service keeps of a study that changes or goes: its open state, tiles and

@@ -3,8 +3,11 @@
 // another.
 #include "core/common/errors.hpp"
 #include "core/exam/series_registration.hpp"
+#include "core/io/dicom.hpp"
 #include "core/study/linked_views.hpp"
 #include "core/study/study_document.hpp"
+#include "server/dicomweb/dicom_json.hpp"
+#include "server/dicomweb/pacs_source.hpp"
 #include "server/http/routes/request_io.hpp"
 #include "server/http/routes/routes.hpp"
 
@@ -103,10 +106,79 @@ json correspond_json(ServiceContext& c, const Exam& e, const httplib::Request& r
   j["u"] = q.point->u_mm;
   j["v"] = q.point->v_mm;
   const auto other = c.studies.get(to);
-  if (const auto wall = other->segment(q.point->segment).view->locator->at_uv(q.point->u_mm,
-                                                                                q.point->v_mm))
+  if (const auto wall =
+          other->segment(q.point->segment).view->locator->at_uv(q.point->u_mm, q.point->v_mm))
     j["position_lps"] = wall_point_json(*wall)["position_lps"];
   return j;
+}
+
+// The CT series of `study` on its PACS (QIDO-RS), by series number: an exam's supine, prone
+// and decubitus scans. NotFound if it has none.
+std::vector<std::string> ct_series_of(const DicomWebEndpoint& endpoint,
+                                      const DicomWebStudy& study) {
+  std::vector<std::pair<double, std::string>> found;
+  for (const json& dataset : DicomWebClient(endpoint).search_series(
+           {{"StudyInstanceUID", study.study}, {"Modality", "CT"}, {"includefield", "00200011"}})) {
+    const json summary = series_summary(dataset);
+    // A PACS may ignore the Modality filter: the summary says what each series is.
+    if (summary["modality"] != "CT" || !summary["series_uid"].is_string()) continue;
+    const std::string uid = summary["series_uid"];
+    if (!valid_dicom_uid(uid)) continue;
+    const json& number = summary["series_number"];
+    found.emplace_back(number.is_number() ? number.get<double>() : 1e9, uid);
+  }
+  if (found.empty())
+    throw NotFound("PACS '" + study.server + "' has no CT series of study '" +
+                   study.study.substr(0, 80) + "'");
+  std::sort(found.begin(), found.end());
+  std::vector<std::string> out;
+  for (auto& [number, uid] : found) out.push_back(std::move(uid));
+  return out;
+}
+
+// The study already made from `source` (same PACS, study and series), unless it failed or was
+// cancelled: an exam imported twice flattens nothing twice.
+std::optional<StudyRecord> study_from(ServiceContext& c, const DicomWebSource& source) {
+  for (const StudyRecord& r : c.store.list()) {
+    if (r.status == StudyStatus::kFailed || r.status == StudyStatus::kCancelled ||
+        r.status == StudyStatus::kDeleted)
+      continue;
+    const auto s = read_dicomweb_source(c.store.input_dir(r.id));
+    if (s && s->server == source.server && s->study == source.study && s->series == source.series)
+      return r;
+  }
+  return std::nullopt;
+}
+
+// POST /api/v1/exams {"source": {"dicomweb": {"server", "study"}}}: every CT series of the study
+// becomes a study (retrieved and flattened by its job, as one series is); they form the exam,
+// which lists them as they become ready and registers each pair.
+void import_exam(ServiceContext& c, const httplib::Request& req, httplib::Response& res) {
+  const json body = request_json(req);
+  if (!body.is_object() || !body.contains("source") || !body["source"].is_object() ||
+      !body["source"].contains("dicomweb"))
+    throw InvalidInputError("the body is {\"source\": {\"dicomweb\": {\"server\", \"study\"}}}");
+  const DicomWebStudy study = parse_dicomweb_study(body["source"]["dicomweb"], c.pacs);
+  json studies = json::array();
+  for (const std::string& series : ct_series_of(c.endpoint_named(study.server), study)) {
+    const DicomWebSource source{study.server, study.study, series};
+    std::optional<StudyRecord> r = study_from(c, source);
+    if (!r)
+      r = c.queue_study(kDicomWebInputName, [&](const std::filesystem::path& dir) {
+        write_dicomweb_source(dir, source);
+      });
+    json record = c.record(*r);
+    record["series_instance_uid"] = series;
+    studies.push_back(std::move(record));
+  }
+  const std::string id = exam_id_of(study.study);
+  res.set_header("Location", std::string("/api/v1/exams/") + id);
+  send_json(res,
+            {{"id", id},
+             {"url", std::string("/api/v1/exams/") + id},
+             {"study_instance_uid", study.study},
+             {"studies", studies}},
+            202);
 }
 
 }  // namespace
@@ -117,6 +189,9 @@ void mount_exam_routes(httplib::Server& http, ServiceContext& c) {
     json list = json::array();
     for (const Exam& e : c.exams.list()) list.push_back(exam_json(c, e));
     send_json(res, {{"exams", list}});
+  });
+  http.Post("/api/v1/exams", [&c](const httplib::Request& req, httplib::Response& res) {
+    import_exam(c, req, res);
   });
   http.Get(exam, [&c](const httplib::Request& req, httplib::Response& res) {
     send_json(res, exam_json(c, c.exams.get(req.matches[1])));
@@ -138,7 +213,8 @@ void mount_exam_routes(httplib::Server& http, ServiceContext& c) {
           }
         },
         [](const json& e) { return e["status"] != "registering"; },
-        [&c] { return c.exams.version(); }, [&c](uint64_t since) { c.exams.wait_for_change(since); });
+        [&c] { return c.exams.version(); },
+        [&c](uint64_t since) { c.exams.wait_for_change(since); });
   });
 }
 

@@ -47,18 +47,9 @@ fs::path import_path(const ServiceConfig& config, const std::string& requested) 
 // queued and answered 202 with its record.
 void queue_study(ServiceContext& c, const std::string& input_name, const InputFill& fill,
                  httplib::Response& res) {
-  const StudyRecord r = c.store.create(input_name);
-  try {
-    std::error_code ec;
-    fs::create_directories(c.store.input_dir(r.id), ec);
-    fill(c.store.input_dir(r.id));
-  } catch (...) {
-    c.store.remove(r.id);
-    throw;
-  }
-  c.jobs.enqueue(r.id);
+  const StudyRecord r = c.queue_study(input_name, fill);
   res.set_header("Location", "/api/v1/studies/" + r.id);
-  send_json(res, c.record(*c.store.get(r.id)), 202);
+  send_json(res, c.record(r), 202);
 }
 
 // A multipart upload: a volume file, or a zip of a DICOM series unpacked into dicom/.

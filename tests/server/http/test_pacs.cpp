@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <thread>
 
 #include "core/io/dicom.hpp"
@@ -355,6 +356,72 @@ TEST_F(Pacs, BadSourcesAreRefusedBeforeAnyJob) {
                                   "application/json");
   ASSERT_TRUE(r);
   EXPECT_EQ(r->status, 400);
+}
+
+// The exam of a PACS study: its supine and prone CT series imported by one request, each
+// flattened, the pair registered; the same request again queues nothing twice.
+TEST_F(Pacs, AnExamImportsEveryCtSeriesOfTheStudyAndRegistersThem) {
+  const fs::path prone =
+      testing::small_phantom_dir(1, 4, false, phantom::PatientPosition::kProne) / "dicom";
+  ASSERT_EQ(read_volume(prone).metadata().study_instance_uid, *study_);
+  ASSERT_GT(orthanc_->upload_directory(prone), 0);
+  auto c = server_->client();
+  const std::string request =
+      json{{"source", {{"dicomweb", {{"server", "pacs"}, {"study", *study_}}}}}}.dump();
+  auto r = c.Post("/api/v1/exams", request, "application/json");
+  ASSERT_TRUE(r);
+  ASSERT_EQ(r->status, 202) << r->body;
+  const json exam = json::parse(r->body);
+  EXPECT_EQ(r->get_header_value("Location"), exam["url"]);
+  ASSERT_EQ(exam["studies"].size(), 2u) << exam.dump();
+  EXPECT_EQ(exam["studies"][0]["series_instance_uid"], *series_);  // series number 1 first
+  auto again = c.Post("/api/v1/exams", request, "application/json");
+  ASSERT_TRUE(again && again->status == 202);
+  std::set<std::string> ids, same;
+  for (const json& s : exam["studies"]) ids.insert(s["id"].get<std::string>());
+  const json repeated = json::parse(again->body);
+  for (const json& s : repeated["studies"]) same.insert(s["id"].get<std::string>());
+  EXPECT_EQ(same, ids);
+  for (const std::string& id : ids) ASSERT_EQ(wait_done(id)["status"], "ready") << id;
+
+  json got = json::object();
+  for (int i = 0; i < 600 && got.value("status", "") != "ready"; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    auto e = c.Get(exam["url"].get<std::string>());
+    ASSERT_TRUE(e);
+    if (e->status == 200) got = json::parse(e->body);
+  }
+  ASSERT_EQ(got.value("status", ""), "ready") << got.dump();
+  std::set<std::string> positions;
+  for (const json& s : got["series"]) positions.insert(s["position_name"].get<std::string>());
+  EXPECT_EQ(positions, (std::set<std::string>{"supine", "prone"}));
+  ASSERT_EQ(got["registrations"].size(), 1u);
+  EXPECT_EQ(got["registrations"][0]["status"], "done") << got.dump();
+}
+
+TEST_F(Pacs, AnExamOfNoCtSeriesOrABadSourceIsAProblem) {
+  auto c = server_->client();
+  const auto studies = [&] {
+    auto list = c.Get("/api/v1/studies");
+    return list ? json::parse(list->body)["studies"].size() : size_t(0);
+  };
+  const size_t before = studies();
+  const auto post = [&](const json& body) {
+    auto r = c.Post("/api/v1/exams", body.dump(), "application/json");
+    EXPECT_TRUE(r);
+    EXPECT_EQ(r ? r->get_header_value("Content-Type") : "", "application/problem+json");
+    return r ? r->status : 0;
+  };
+  const auto source = [](const json& dicomweb) {
+    return json{{"source", {{"dicomweb", dicomweb}}}};
+  };
+  EXPECT_EQ(post(source({{"server", "pacs"}, {"study", new_dicom_uid()}})), 404);
+  EXPECT_EQ(post(source({{"server", "nowhere"}, {"study", *study_}})), 400);
+  EXPECT_EQ(post(source({{"server", "pacs"}, {"study", "1.2.x"}})), 400);
+  EXPECT_EQ(post(source({{"server", "pacs"}})), 400);
+  EXPECT_EQ(post(json{{"path", "x"}}), 400);
+  EXPECT_EQ(post(source({{"server", "closed"}, {"study", *study_}})), 502);
+  EXPECT_EQ(studies(), before);  // nothing was queued
 }
 
 TEST_F(Pacs, AnUnreachablePacsFailsTheStudy) {
