@@ -69,7 +69,12 @@ ChartPoint SeriesRegistration::map_b_to_a(const ChartPoint& b) const {
 }
 
 double SeriesRegistration::uncertainty_at_a(const ChartPoint& a) const {
-  return kCoverageFactor * std::hypot(warp_.sigma_mm(a), kResolutionMm);
+  // Within a radius of either end of the colon the wall closes into its cap, and the angle
+  // around the pole is ill-conditioned: the nearer the end, the more of the radius it leaves.
+  const double to_end =
+      std::min(a.colon_mm - segments_a_.front().start_mm, segments_a_.back().end_mm - a.colon_mm);
+  const double cap = 0.5 * radius_mm_ * std::clamp(1 - to_end / radius_mm_, 0.0, 1.0);
+  return kCoverageFactor * std::hypot(std::hypot(warp_.sigma_mm(a), kResolutionMm), cap);
 }
 
 CorrespondingPoint SeriesRegistration::corresponding(const ChartPoint& to, double uncertainty,

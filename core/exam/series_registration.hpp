@@ -38,7 +38,8 @@ struct CorrespondingPoint {
   /// series did not flatten (a collapsed gap): colon_mm still says where.
   std::optional<SeriesPoint> point;
   /// The radius (mm, on the wall) within which the true point lies: the steps' residuals and
-  /// the local disagreement of the warp's nodes; larger where the wall has no folds to match.
+  /// the local disagreement of the warp's nodes; larger where the wall has no folds to match
+  /// and within a radius of the colon's ends, where the wall closes into its caps.
   double uncertainty_mm = 0;
 };
 
@@ -61,7 +62,8 @@ class SeriesRegistration {
   /// The chart-level map (what a_to_b composes with the charts' segment tables).
   [[nodiscard]] ChartPoint map_a_to_b(const ChartPoint& a) const;
   [[nodiscard]] ChartPoint map_b_to_a(const ChartPoint& b) const;
-  /// The uncertainty radius at chart point `a` of A (mm).
+  /// The uncertainty radius at chart point `a` of A (mm): twice the warp's node σ, the chart's
+  /// resolution and, within a colon radius of either end, up to half that radius (the caps).
   [[nodiscard]] double uncertainty_at_a(const ChartPoint& a) const;
   [[nodiscard]] const std::vector<RegistrationStep>& steps() const { return steps_; }
 
