@@ -22,35 +22,16 @@ namespace {
 namespace fs = std::filesystem;
 using namespace colonflat;
 
-double seconds_since(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
-
-// The scan's phantom and its study, in `dir`/<position>.
-fs::path flattened_scan(const fs::path& dir, phantom::PhantomSize size, uint32_t seed,
-                        phantom::PatientPosition position, phantom::PhantomTruth& truth) {
-  phantom::PhantomOptions options;
-  options.size = size;
-  options.seed = seed;
-  options.position = position;
-  const fs::path scan = dir / phantom::to_string(position);
-  const phantom::Phantom p = phantom::generate_phantom(options);
-  phantom::write_phantom(p, scan / "phantom");
-  truth = phantom::read_truth(scan / "phantom" / "truth.json");
-  (void)run_precompute(scan / "phantom" / "ct.nii.gz", scan / "study");
-  return scan / "study";
-}
-
 // One polyp's line: what it is, where, and how far off its correspondence is.
 void print_polyp(const testing::PolypMatch& m, const phantom::PhantomTruth& supine) {
   const auto p = std::find_if(supine.polyps.begin(), supine.polyps.end(),
                               [&](const auto& q) { return q.id == m.id; });
-  std::printf("      polyp %2d %-12s %4.1f mm at %5.0f mm%s%s: error %5.1f mm, naive %5.1f mm, "
-              "radius %4.1f mm\n",
-              m.id, phantom::to_string(p->kind).c_str(), 2 * p->radius_mm, p->arclength_mm,
-              m.submerged_supine ? ", submerged supine" : "",
-              m.submerged_prone ? ", submerged prone" : "", m.error_mm, m.naive_mm,
-              m.uncertainty_mm);
+  std::printf(
+      "      polyp %2d %-12s %4.1f mm at %5.0f mm%s%s: error %5.1f mm, naive %5.1f mm, "
+      "radius %4.1f mm\n",
+      m.id, phantom::to_string(p->kind).c_str(), 2 * p->radius_mm, p->arclength_mm,
+      m.submerged_supine ? ", submerged supine" : "", m.submerged_prone ? ", submerged prone" : "",
+      m.error_mm, m.naive_mm, m.uncertainty_mm);
 }
 
 }  // namespace
@@ -72,11 +53,11 @@ int main(int argc, char** argv) {
   for (uint32_t seed : seeds) {
     phantom::PhantomTruth ts, tp;
     const fs::path sd = dir / std::to_string(seed);
-    const fs::path a = flattened_scan(sd, size, seed, phantom::PatientPosition::kSupine, ts);
-    const fs::path b = flattened_scan(sd, size, seed, phantom::PatientPosition::kProne, tp);
+    const fs::path a = bench::flattened_scan(sd, size, seed, phantom::PatientPosition::kSupine, ts);
+    const fs::path b = bench::flattened_scan(sd, size, seed, phantom::PatientPosition::kProne, tp);
     const auto start = std::chrono::steady_clock::now();
     const exam::SeriesRegistration r = exam::register_series(a, b);
-    const double stage = seconds_since(start);
+    const double stage = bench::seconds_since(start);
     worst_stage = std::max(worst_stage, stage);
     const StudyWall wa = read_study_wall(a), wb = read_study_wall(b);
     const exam::WallChart ca = exam::wall_chart(wa), cb = exam::wall_chart(wb);

@@ -21,7 +21,7 @@ colonflat_stage(io PUBLIC colonflat_common PRIVATE ZLIB::ZLIB DCMTK::DCMTK)
 colonflat_stage(phantom PUBLIC colonflat_io PRIVATE OpenMP::OpenMP_CXX)
 
 # Stages of later issues register here as their folders appear.
-foreach(stage segmentation centerline surface topology conformal camera render study exam)
+foreach(stage segmentation centerline surface topology conformal camera coverage render study exam)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${stage}/CMakeLists.txt)
     include(${CMAKE_CURRENT_SOURCE_DIR}/${stage}/CMakeLists.txt)
   endif()
