@@ -20,18 +20,6 @@ namespace {
 namespace fs = std::filesystem;
 using namespace colonflat;
 
-// Each vertex's share of the wall: a third of its faces' areas (mm²).
-std::vector<double> vertex_areas(const FlatMeshFile& flat) {
-  std::vector<double> area(flat.position_lps.size(), 0.0);
-  for (const auto& t : flat.triangles) {
-    const Eigen::Vector3f a = flat.position_lps[t[0]], b = flat.position_lps[t[1]],
-                          c = flat.position_lps[t[2]];
-    const double third = (b - a).cross(c - a).norm() / 6.0;
-    for (int32_t i : t) area[size_t(i)] += third;
-  }
-  return area;
-}
-
 struct Seen {
   double antegrade = 0, two_way = 0, total = 0;
   void add(uint8_t v, double weight) {
@@ -62,7 +50,7 @@ int main(int argc, char** argv) {
     const StudyWall wall = read_study_wall(study);
     for (const StudyWall::Segment& segment : wall.segments) {
       const FlatMeshFile& flat = segment.flat;
-      const std::vector<double> area = vertex_areas(flat);
+      const std::vector<double> area = coverage::vertex_areas(flat.position_lps, flat.triangles);
       for (double fov : {120.0, 90.0}) {
         const auto start = std::chrono::steady_clock::now();
         const coverage::TriangleGrid grid(flat.position_lps, flat.triangles, 3.0);

@@ -76,10 +76,49 @@ std::vector<uint8_t> flythrough_visibility(const std::vector<Eigen::Vector3f>& p
                               (flight_sees(p, nearest, -1) ? kSeenRetrograde : 0));
     const size_t finished = ++done;
     if (omp_get_thread_num() == 0 && finished % 4096 == 0)
-      report_progress(progress, "coverage", double(finished) / double(n));
+      report_progress(progress, "flythrough", double(finished) / double(n));
   }
-  report_progress(progress, "coverage", 1.0);
+  report_progress(progress, "flythrough", 1.0);
   return seen;
+}
+
+std::vector<double> vertex_areas(const std::vector<Eigen::Vector3f>& positions,
+                                 const std::vector<std::array<int32_t, 3>>& triangles) {
+  std::vector<double> area(positions.size(), 0.0);
+  for (const auto& t : triangles) {
+    for (int32_t i : t)
+      if (i < 0 || size_t(i) >= positions.size())
+        throw InvalidInputError("face index " + std::to_string(i) + " is not one of the " +
+                                std::to_string(positions.size()) + " positions");
+    const Vector3d a = positions[size_t(t[0])].cast<double>(),
+                   b = positions[size_t(t[1])].cast<double>(),
+                   c = positions[size_t(t[2])].cast<double>();
+    const double third = (b - a).cross(c - a).norm() / 6.0;
+    for (int32_t i : t) area[size_t(i)] += third;
+  }
+  return area;
+}
+
+FlythroughCoverage flythrough_coverage(const std::vector<Eigen::Vector3f>& positions,
+                                       const std::vector<std::array<int32_t, 3>>& triangles,
+                                       const std::vector<float>& arclength_mm,
+                                       const Centerline& path, const FlythroughOptions& options,
+                                       const ProgressFn& progress) {
+  const TriangleGrid wall(positions, triangles, 3.0);
+  const std::vector<uint8_t> seen =
+      flythrough_visibility(positions, arclength_mm, wall, path, options, progress);
+  const std::vector<double> area = vertex_areas(positions, triangles);
+  FlythroughCoverage c;
+  c.field_of_view_deg = options.field_of_view_deg;
+  double antegrade = 0, two_way = 0;
+  for (size_t i = 0; i < seen.size(); ++i) {
+    c.wall_area_mm2 += area[i];
+    antegrade += (seen[i] & kSeenAntegrade) ? area[i] : 0;
+    two_way += seen[i] ? area[i] : 0;
+  }
+  if (c.wall_area_mm2 > 0)
+    c.antegrade = antegrade / c.wall_area_mm2, c.two_way = two_way / c.wall_area_mm2;
+  return c;
 }
 
 }  // namespace colonflat::coverage

@@ -33,12 +33,35 @@ enum FlightSeen : uint8_t { kSeenAntegrade = 1, kSeenRetrograde = 2 };
 /// `path`, e.g. the camera it is registered to), whether the antegrade flight (from s = 0,
 /// looking towards increasing s along the path's tangent) and the retrograde flight (from the
 /// end, looking back) see it: kSeenAntegrade | kSeenRetrograde bits. `wall` holds the faces that
-/// may hide a point. Reports stage "coverage" through `progress`. Throws InvalidInputError if
+/// may hide a point. Reports stage "flythrough" through `progress`. Throws InvalidInputError if
 /// the sizes differ, the path has fewer than 2 samples or an option is out of range.
 std::vector<uint8_t> flythrough_visibility(const std::vector<Eigen::Vector3f>& points,
                                            const std::vector<float>& arclength_mm,
                                            const TriangleGrid& wall, const Centerline& path,
                                            const FlythroughOptions& options = {},
                                            const ProgressFn& progress = {});
+
+/// What the two flights saw of a wall, by area.
+struct FlythroughCoverage {
+  double field_of_view_deg = 120;
+  double wall_area_mm2 = 0;
+  double antegrade = 0;  ///< the fraction of the wall's area the antegrade flight sees, [0, 1]
+  double two_way = 0;    ///< … that either flight sees
+};
+
+/// The coverage of the wall mesh (`positions` #V × 3 LPS mm, `triangles` #F × 3, `arclength_mm`
+/// #V each vertex's place along `path`): flythrough_visibility of every vertex, each weighted by
+/// a third of its faces' area. Throws as TriangleGrid and flythrough_visibility do.
+FlythroughCoverage flythrough_coverage(const std::vector<Eigen::Vector3f>& positions,
+                                       const std::vector<std::array<int32_t, 3>>& triangles,
+                                       const std::vector<float>& arclength_mm,
+                                       const Centerline& path,
+                                       const FlythroughOptions& options = {},
+                                       const ProgressFn& progress = {});
+
+/// Each vertex's share of the mesh's area: a third of the area of each face around it (mm²).
+/// #V values; InvalidInputError if a face's index is out of range.
+std::vector<double> vertex_areas(const std::vector<Eigen::Vector3f>& positions,
+                                 const std::vector<std::array<int32_t, 3>>& triangles);
 
 }  // namespace colonflat::coverage

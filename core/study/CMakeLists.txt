@@ -1,2 +1,2 @@
 colonflat_stage(study PUBLIC colonflat_segmentation colonflat_centerline colonflat_topology
-  colonflat_conformal colonflat_camera colonflat_render)
+  colonflat_conformal colonflat_camera colonflat_coverage colonflat_render)

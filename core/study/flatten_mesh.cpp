@@ -39,11 +39,16 @@ PrecomputeResult run_flatten_mesh(const fs::path& mesh_path, const fs::path& stu
   s.height_mm = flat.map.height;
   s.distortion = flat.map.distortion;
   s.map = study_segment_map(flat);
+  const FlatMeshFile file = flat_mesh_file(flat);
+  s.map.flythrough = clock.run("flythrough", [&] {
+    return coverage::flythrough_coverage(file.position_lps, file.triangles, file.arclength_mm,
+                                         s.centerline, o.flythrough, progress);
+  });
   result.segments.push_back(std::move(s));
   clock.run("write", [&] {
     publish_study(study_dir, [&](const fs::path& staging) {
       write_ply(mesh, staging / "annulus-1.ply");
-      write_flat_mesh(flat_mesh_file(flat), staging / "flat-1.ply");
+      write_flat_mesh(file, staging / "flat-1.ply");
       write_file_atomically(staging / "centerline.json", centerlines_json(result).dump() + "\n");
       write_study_document(staging / "study.json", study_document(result, input));
     });

@@ -14,6 +14,9 @@ namespace colonflat {
 struct FlattenMeshOptions {
   TubeAnnulusOptions annulus;
   ConformalOptions conformal;  ///< height_mm is the derived centerline's length
+  /// The fly-through whose coverage of the wall study.json records (along the derived
+  /// centerline).
+  coverage::FlythroughOptions flythrough;
 };
 
 /// Reads the mesh at `mesh_path` (.vtk legacy, .ply, .obj, .stl, .off; its coordinates are taken

@@ -87,7 +87,8 @@ SegmentSurfaces denoise_and_open(const ColonSegmentation& seg, SegmentResult& s,
   return out;
 }
 
-// The segment's map onto its rectangle, with its cameras on the CT centerline.
+// The segment's map onto its rectangle, with its cameras on the CT centerline, and what a
+// fly-through along that centerline shows of its wall.
 FlatMeshFile flatten(const SegmentSurfaces& surfaces, SegmentResult& s, const PrecomputeOptions& o,
                      StageClock& clock, const ProgressFn& progress) {
   const FlattenedSegment flat = clock.run("flatten", [&] {
@@ -98,7 +99,12 @@ FlatMeshFile flatten(const SegmentSurfaces& surfaces, SegmentResult& s, const Pr
   s.height_mm = flat.map.height;
   s.distortion = flat.map.distortion;
   s.map = study_segment_map(flat);
-  return flat_mesh_file(flat);
+  FlatMeshFile file = flat_mesh_file(flat);
+  s.map.flythrough = clock.run("flythrough", [&] {
+    return coverage::flythrough_coverage(file.position_lps, file.triangles, file.arclength_mm,
+                                         s.centerline, o.flythrough, progress);
+  });
+  return file;
 }
 
 struct SegmentFiles {

@@ -25,6 +25,8 @@ struct PrecomputeOptions {
   /// Radius of the disk removed at each end to open the tube, as a fraction of the local lumen
   /// radius at the centerline end.
   double end_opening_fraction = 0.5;
+  /// The fly-through whose coverage of each flattened segment's wall study.json records.
+  coverage::FlythroughOptions flythrough;
 };
 
 /// One flattened (or reported) colon segment, rectum → cecum order.

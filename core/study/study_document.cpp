@@ -211,6 +211,23 @@ DistortionReport read_distortion(const Node& n) {
   return d;
 }
 
+coverage::FlythroughCoverage read_flythrough(const Node& n) {
+  coverage::FlythroughCoverage c;
+  const auto fraction = [&](const char* key) {
+    const double f = n.number(key);
+    if (!(f >= 0 && f <= 1)) n.at(key, "").fail("a fraction of the wall must lie in [0, 1]");
+    return f;
+  };
+  c.field_of_view_deg = n.number("field_of_view_deg");
+  if (!(c.field_of_view_deg > 0 && c.field_of_view_deg < 180))
+    n.at("field_of_view_deg", "").fail("a field of view must lie in (0°, 180°)");
+  c.wall_area_mm2 = n.number("wall_area_mm2");
+  if (!(c.wall_area_mm2 >= 0)) n.at("wall_area_mm2", "").fail("an area must not be negative");
+  c.antegrade = fraction("antegrade");
+  c.two_way = fraction("two_way");
+  return c;
+}
+
 StudySegmentMap read_map(const Node& segment) {
   StudySegmentMap m;
   const Node rectangle = segment.object("rectangle");
@@ -240,6 +257,8 @@ StudySegmentMap read_map(const Node& segment) {
   m.flat_vertices = c.integer<size_t>("flat_vertices");
   m.flat_faces = c.integer<size_t>("flat_faces");
   m.timings_s = segment.at("conformal_timings_s", "an object of numbers").as_number_map();
+  if (segment.value().contains("flythrough"))
+    m.flythrough = read_flythrough(segment.object("flythrough"));
   return m;
 }
 
@@ -329,13 +348,13 @@ json input_json(const StudyInput& input) {
             {"faces", mesh->faces}};
   const auto& ct = std::get<StudyCtInput>(input);
   json out = {{"format", to_string(ct.format)},
-          {"volume", geometry_json(ct.volume)},
-          {"modality", ct.modality},
-          {"study_description", ct.study_description},
-          {"series_description", ct.series_description},
-          {"study_instance_uid", ct.study_instance_uid},
-          {"series_instance_uid", ct.series_instance_uid},
-          {"frame_of_reference_uid", ct.frame_of_reference_uid}};
+              {"volume", geometry_json(ct.volume)},
+              {"modality", ct.modality},
+              {"study_description", ct.study_description},
+              {"series_description", ct.series_description},
+              {"study_instance_uid", ct.study_instance_uid},
+              {"series_instance_uid", ct.series_instance_uid},
+              {"frame_of_reference_uid", ct.frame_of_reference_uid}};
   // Written only when known: absent reads as unknown, so an input without it (NIfTI) writes
   // the same file as before the field existed.
   if (!ct.patient_position.empty()) out["patient_position"] = ct.patient_position;
@@ -353,6 +372,32 @@ json handles_json(const std::vector<RemovedHandle>& handles) {
 
 json rectangle_json(const StudySegmentMap& m) {
   return {{"width", m.width_mm}, {"height", m.height_mm}};
+}
+
+json flythrough_json(const coverage::FlythroughCoverage& c) {
+  return {{"field_of_view_deg", c.field_of_view_deg},
+          {"wall_area_mm2", c.wall_area_mm2},
+          {"antegrade", c.antegrade},
+          {"two_way", c.two_way}};
+}
+
+// The study's whole wall as the segments' fly-through coverage weighs it by area; null when no
+// segment has one.
+json study_flythrough_json(const StudyDocument& doc) {
+  coverage::FlythroughCoverage all;
+  bool any = false;
+  for (const auto& s : doc.segments) {
+    if (!s.map || !s.map->flythrough) continue;
+    const auto& c = *s.map->flythrough;
+    all.field_of_view_deg = c.field_of_view_deg;
+    all.antegrade += c.antegrade * c.wall_area_mm2;
+    all.two_way += c.two_way * c.wall_area_mm2;
+    all.wall_area_mm2 += c.wall_area_mm2;
+    any = true;
+  }
+  if (!any) return nullptr;
+  if (all.wall_area_mm2 > 0) all.antegrade /= all.wall_area_mm2, all.two_way /= all.wall_area_mm2;
+  return flythrough_json(all);
 }
 
 json distortion_json(const DistortionReport& d) {
@@ -406,6 +451,7 @@ json segment_json(const StudySegmentRecord& s) {
                       {"flat_vertices", m.flat_vertices},
                       {"flat_faces", m.flat_faces}};
   out["conformal_timings_s"] = timings_json(m.timings_s);
+  if (m.flythrough) out["flythrough"] = flythrough_json(*m.flythrough);
   return out;
 }
 
@@ -414,10 +460,14 @@ json segment_json(const StudySegmentRecord& s) {
 // --- StudyDocument -------------------------------------------------------------------------
 
 std::string patient_position_name(const std::string& dicom_position) {
-  static const std::map<std::string, std::string> names = {
-      {"HFS", "supine"},          {"FFS", "supine"},          {"HFP", "prone"},
-      {"FFP", "prone"},           {"HFDL", "decubitus left"}, {"FFDL", "decubitus left"},
-      {"HFDR", "decubitus right"}, {"FFDR", "decubitus right"}};
+  static const std::map<std::string, std::string> names = {{"HFS", "supine"},
+                                                           {"FFS", "supine"},
+                                                           {"HFP", "prone"},
+                                                           {"FFP", "prone"},
+                                                           {"HFDL", "decubitus left"},
+                                                           {"FFDL", "decubitus left"},
+                                                           {"HFDR", "decubitus right"},
+                                                           {"FFDR", "decubitus right"}};
   const auto it = names.find(dicom_position);
   return it == names.end() ? std::string() : it->second;
 }
@@ -537,6 +587,7 @@ json to_json(const StudyDocument& doc) {
           {"rectangle_segment_id", first ? first->id : 0},
           {"vertices", doc.vertices()},
           {"faces", doc.faces()},
+          {"flythrough", study_flythrough_json(doc)},
           {"timings_s", timings_json(doc.timings_s)},
           {"warnings", doc.warnings}};
 }

@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "core/conformal/conformal_map.hpp"
+#include "core/coverage/flythrough_visibility.hpp"
 #include "core/io/volume.hpp"
 #include "core/io/volume_io.hpp"
 #include "core/topology/handles.hpp"
@@ -69,6 +70,9 @@ struct StudySegmentMap {
   ConformalStats conformal;                  ///< what the stage repaired, the factorization
   size_t flat_vertices = 0, flat_faces = 0;  ///< of flat-<id>.ply ("conformal" on disk)
   std::map<std::string, double> timings_s;   ///< per step of the map ("conformal_timings_s")
+  /// What a virtual fly-through shows of the segment's wall ("flythrough"); absent in studies
+  /// made before it was computed.
+  std::optional<coverage::FlythroughCoverage> flythrough;
 };
 
 /// One colon segment of the study, flattened or only reported.

@@ -159,7 +159,7 @@ json OpenStudies::summary(const std::string& id) {
     const StudyDocument document = read_study_document(store_.study_dir(id) / "study.json");
     const json study = to_json(document);
     for (const char* key : {"input", "colon_length_mm", "rectangle", "distortion", "segments",
-                            "genus_before", "genus_after", "timings_s", "warnings"})
+                            "genus_before", "genus_after", "flythrough", "timings_s", "warnings"})
       if (study.contains(key)) summary[key] = study[key];
     // Which scan of its exam the series is: DICOM PatientPosition and the posture it names.
     const StudyCtInput* ct = document.ct_input();

@@ -14,7 +14,7 @@ inline std::filesystem::path small_study_dir(
   const fs::path phantom = small_phantom_dir(seed, strands, collapsed, position);
   // The suffix names the study format the cache holds: a stale cache from an older build is
   // recomputed, not read.
-  const fs::path dir = phantom.string() + "-study-v2";
+  const fs::path dir = phantom.string() + "-study-v3";
   if (fs::exists(dir / "study.json")) return dir;
   const fs::path tmp = temporary_sibling(dir);
   (void)run_precompute(phantom / "ct.nii.gz", tmp);

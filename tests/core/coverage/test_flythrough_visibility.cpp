@@ -21,9 +21,14 @@ constexpr int kAround = 96;
 
 // The tube's wall (rings every millimetre) and, optionally, a ring fold at z = kFold reaching
 // from the wall kFoldHeight into the lumen.
-TriangleGrid tube(bool fold) {
+struct TubeMesh {
   std::vector<Vector3f> p;
   std::vector<std::array<int32_t, 3>> t;
+};
+
+TubeMesh tube_mesh(bool fold) {
+  TubeMesh mesh;
+  auto& [p, t] = mesh;
   auto ring = [&](double z, double r) {
     for (int j = 0; j < kAround; ++j)
       p.emplace_back(float(r * std::cos(2 * kPi * j / kAround)),
@@ -44,7 +49,12 @@ TriangleGrid tube(bool fold) {
     previous = next;
   }
   if (fold) band(ring(kFold, kRadius), ring(kFold, kRadius - kFoldHeight));
-  return TriangleGrid(p, t, 3.0);
+  return mesh;
+}
+
+TriangleGrid tube(bool fold) {
+  const TubeMesh mesh = tube_mesh(fold);
+  return TriangleGrid(mesh.p, mesh.t, 3.0);
 }
 
 Centerline axis() {
@@ -127,11 +137,24 @@ TEST(FlythroughVisibility, RefusesMismatchedInputAndOptions) {
                InvalidInputError);
 }
 
+TEST(FlythroughCoverage, ATubeIsSeenWholeBothWaysAndAllButItsStartOneWay) {
+  const TubeMesh mesh = tube_mesh(false);
+  std::vector<float> s;
+  for (const Vector3f& p : mesh.p) s.push_back(p.z());
+  const FlythroughCoverage c = flythrough_coverage(mesh.p, mesh.t, s, axis());
+  // the 96-gon's area, and the antegrade flight's blind first R / tan 60° (± a camera step)
+  EXPECT_NEAR(c.wall_area_mm2, kAround * kRadius * std::sin(kPi / kAround) * 2 * kLength,
+              1e-3 * c.wall_area_mm2);
+  EXPECT_NEAR(c.antegrade, 1 - kReach / kLength, 2.0 / kLength);
+  EXPECT_DOUBLE_EQ(c.two_way, 1.0);
+  EXPECT_EQ(c.field_of_view_deg, 120);
+}
+
 TEST(FlythroughVisibility, ReportsItsProgress) {
   double last = 0;
   (void)flythrough_visibility({{float(kRadius), 0, 50}}, {50}, tube(false), axis(), {},
                               [&](std::string_view stage, double f) {
-                                EXPECT_EQ(stage, "coverage");
+                                EXPECT_EQ(stage, "flythrough");
                                 last = f;
                               });
   EXPECT_EQ(last, 1.0);

@@ -87,8 +87,8 @@ TEST(Precompute, WritesEveryArtifact) {
     EXPECT_TRUE(fs::exists(study / f)) << f;
   const json s = read_json(study / "study.json");
   EXPECT_EQ(s["format"], "colonflat-study/1");
-  for (const char* stage :
-       {"read", "segmentation", "centerline", "surface", "topology", "open_ends", "write"})
+  for (const char* stage : {"read", "segmentation", "centerline", "surface", "topology",
+                            "open_ends", "flythrough", "write"})
     EXPECT_TRUE(s["timings_s"].contains(stage)) << stage;
   EXPECT_GT(s["faces"].get<size_t>(), 10000u);
   const SurfaceMesh closed = read_mesh(study / "surface.ply");
@@ -103,6 +103,33 @@ TEST(Precompute, WritesEveryArtifact) {
   const Volume cleansed = read_nifti(study / "cleansed.nii");
   const auto truth = phantom::read_truth(testing::small_phantom_dir() / "truth.json");
   EXPECT_TRUE(cleansed.geometry().approx_equal(truth.geometry, 1e-3));
+}
+
+// What a fly-through along the centerline shows of the phantom's wall: most of it one way, nearly
+// all two ways (the flights themselves are checked against the analytic tube in
+// tests/core/coverage), and the study's figure the segments' by area.
+TEST(Precompute, RecordsWhatAFlythroughShowsOfEachSegment) {
+  for (const bool collapsed : {false, true}) {
+    SCOPED_TRACE(collapsed ? "collapsed" : "distended");
+    const json s = read_json(testing::small_study_dir(1, 4, collapsed) / "study.json");
+    double lowest = 1, highest = 0;
+    for (const json& seg : s["segments"]) {
+      if (!seg["flattened"].get<bool>()) continue;
+      const json& f = seg["flythrough"];
+      ASSERT_TRUE(f.is_object()) << seg.dump();
+      EXPECT_EQ(f["field_of_view_deg"], 120);
+      EXPECT_GT(f["antegrade"].get<double>(), 0.7);
+      EXPECT_GT(f["two_way"].get<double>(), f["antegrade"].get<double>());
+      EXPECT_GT(f["two_way"].get<double>(), 0.9);
+      EXPECT_LE(f["two_way"].get<double>(), 1.0);
+      EXPECT_GT(f["wall_area_mm2"].get<double>(), 1e4);
+      lowest = std::min(lowest, f["two_way"].get<double>());
+      highest = std::max(highest, f["two_way"].get<double>());
+    }
+    const double whole = s["flythrough"]["two_way"];
+    EXPECT_GE(whole, lowest - 1e-12);
+    EXPECT_LE(whole, highest + 1e-12);
+  }
 }
 
 TEST(Precompute, CollapsedColonGivesTwoFlattenedSegmentsInOrder) {

@@ -174,6 +174,7 @@ TEST(StudyDocument, HandMadeDocumentRoundTrips) {
   s.map->conformal.ordering = "nested dissection";
   s.map->flat_vertices = 5050;
   s.map->timings_s = {{"solve_phi", 0.25}};
+  s.map->flythrough = coverage::FlythroughCoverage{120, 4000, 0.75, 0.96875};
   StudySegmentRecord reported;
   reported.id = 2;
   reported.length_mm = 40;
@@ -199,6 +200,10 @@ TEST(StudyDocument, HandMadeDocumentRoundTrips) {
   EXPECT_EQ(b.map->conformal.ordering, "nested dissection");
   EXPECT_EQ(b.map->flat_vertices, 5050u);
   EXPECT_EQ(b.map->timings_s, s.map->timings_s);
+  ASSERT_TRUE(b.map->flythrough);
+  EXPECT_EQ(b.map->flythrough->wall_area_mm2, 4000);
+  EXPECT_EQ(b.map->flythrough->two_way, 0.96875);
+  EXPECT_EQ(to_json(back)["flythrough"]["antegrade"], 0.75);  // the one segment's, by area
   EXPECT_EQ(b.handles[0].center_lps, Eigen::Vector3d(1, 2, 3));
   EXPECT_FALSE(back.segments[1].flattened());
   EXPECT_EQ(back.segments[1].flat_file, "");
@@ -226,6 +231,22 @@ TEST(StudyDocument, OldFileWithOnlyTheFormatTagReads) {
   EXPECT_EQ(doc.colon_length_mm(), 1201.0);
   EXPECT_EQ(to_json(doc)["schema_version"], 1);
   EXPECT_EQ(to_json(doc)["rectangle_segment_id"], 1);
+  EXPECT_FALSE(doc.segments[1].map->flythrough);  // made before the fly-through's coverage
+  EXPECT_TRUE(to_json(doc)["flythrough"].is_null());
+}
+
+TEST(StudyDocument, AFlythroughFractionOutsideZeroToOneIsRefusedWithItsPlace) {
+  json j = old_study_json();
+  j["segments"][1]["flythrough"] = {
+      {"field_of_view_deg", 120}, {"wall_area_mm2", 100}, {"antegrade", 1.5}, {"two_way", 1}};
+  testing::TempDir tmp;
+  try {
+    (void)read_study_document(write_text(tmp, j.dump()));
+    FAIL() << "a fraction of 1.5 was read";
+  } catch (const InvalidInputError& e) {
+    EXPECT_NE(std::string(e.what()).find("antegrade"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("[0, 1]"), std::string::npos) << e.what();
+  }
 }
 
 // PatientPosition came later to schema 1: a file without it reads as unknown (""), a known one
@@ -242,10 +263,16 @@ TEST(StudyDocument, PatientPositionIsOptionalAndNamed) {
   mistyped["input"]["patient_position"] = 3;
   expect_mentions(refusal(write_text(tmp, mistyped.dump())), {"input.patient_position", "string"});
   using Names = std::initializer_list<std::pair<const char*, const char*>>;
-  for (const auto& [code, name] :
-       Names{{"HFS", "supine"}, {"FFS", "supine"}, {"HFP", "prone"}, {"FFP", "prone"},
-        {"HFDL", "decubitus left"}, {"FFDL", "decubitus left"}, {"HFDR", "decubitus right"},
-        {"FFDR", "decubitus right"}, {"", ""}, {"AFDR", ""}})
+  for (const auto& [code, name] : Names{{"HFS", "supine"},
+                                        {"FFS", "supine"},
+                                        {"HFP", "prone"},
+                                        {"FFP", "prone"},
+                                        {"HFDL", "decubitus left"},
+                                        {"FFDL", "decubitus left"},
+                                        {"HFDR", "decubitus right"},
+                                        {"FFDR", "decubitus right"},
+                                        {"", ""},
+                                        {"AFDR", ""}})
     EXPECT_EQ(patient_position_name(code), name) << code;
 }
 

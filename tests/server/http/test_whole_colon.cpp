@@ -77,6 +77,11 @@ TEST_F(WholeColon, TheRecordListsEverySegmentInOrderAndStatesTheGap) {
               0.05 * truth.colon_length_mm);
   EXPECT_GT(s["coverage"].get<double>(), 0.9);
   EXPECT_LT(s["coverage"].get<double>(), 1.0);
+  // What a fly-through would show of the wall: the study's figure, from both segments'.
+  ASSERT_TRUE(s["flythrough"].is_object()) << s.dump();
+  EXPECT_GT(s["flythrough"]["two_way"].get<double>(), s["flythrough"]["antegrade"].get<double>());
+  for (const json& segment : s["segments"])
+    if (segment["flattened"].get<bool>()) EXPECT_TRUE(segment["flythrough"].is_object());
 }
 
 TEST_F(WholeColon, EachSegmentHasItsOwnImageRulerAndLinks) {
