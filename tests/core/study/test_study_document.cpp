@@ -240,13 +240,8 @@ TEST(StudyDocument, AFlythroughFractionOutsideZeroToOneIsRefusedWithItsPlace) {
   j["segments"][1]["flythrough"] = {
       {"field_of_view_deg", 120}, {"wall_area_mm2", 100}, {"antegrade", 1.5}, {"two_way", 1}};
   testing::TempDir tmp;
-  try {
-    (void)read_study_document(write_text(tmp, j.dump()));
-    FAIL() << "a fraction of 1.5 was read";
-  } catch (const InvalidInputError& e) {
-    EXPECT_NE(std::string(e.what()).find("antegrade"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("[0, 1]"), std::string::npos) << e.what();
-  }
+  expect_mentions(refusal(write_text(tmp, j.dump())),
+                  {"segments[1].flythrough.antegrade", "[0, 1]"});
 }
 
 // PatientPosition came later to schema 1: a file without it reads as unknown (""), a known one
