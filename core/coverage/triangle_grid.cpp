@@ -13,6 +13,9 @@ using Eigen::Vector3i;
 namespace {
 
 constexpr double kMaxCells = double(1 << 24);
+// A ray through the edge two faces share must not slip between them through rounding (the wall
+// has no cracks to see through): each face reaches this far (barycentric) beyond its edges.
+constexpr double kEdge = 1e-7;
 
 // Möller–Trumbore: the parameter t of the ray origin + t · direction where it meets triangle
 // (a, b, c), if it does at 0 < t < t_max.
@@ -24,10 +27,10 @@ bool hits(const Vector3d& origin, const Vector3d& direction, const Vector3d& a, 
   const double inv = 1.0 / det;
   const Vector3d s = origin - a;
   const double u = s.dot(p) * inv;
-  if (u < 0 || u > 1) return false;
+  if (u < -kEdge || u > 1 + kEdge) return false;
   const Vector3d q = s.cross(e1);
   const double v = direction.dot(q) * inv;
-  if (v < 0 || u + v > 1) return false;
+  if (v < -kEdge || u + v > 1 + kEdge) return false;
   const double t = e2.dot(q) * inv;
   return t > 1e-9 && t < t_max;
 }

@@ -10,58 +10,22 @@
 #include <numbers>
 
 #include "core/common/errors.hpp"
+#include "tests/core/coverage/procedural_tube.hpp"
 
 namespace colonflat::coverage {
 namespace {
 using Eigen::Vector3d;
 using Eigen::Vector3f;
-constexpr double kPi = std::numbers::pi;
-constexpr double kRadius = 20, kLength = 300, kFold = 150, kFoldHeight = 8;
-constexpr int kAround = 96;
-
-// The tube's wall (rings every millimetre) and, optionally, a ring fold at z = kFold reaching
-// from the wall kFoldHeight into the lumen.
-struct TubeMesh {
-  std::vector<Vector3f> p;
-  std::vector<std::array<int32_t, 3>> t;
-};
-
-TubeMesh tube_mesh(bool fold) {
-  TubeMesh mesh;
-  auto& [p, t] = mesh;
-  auto ring = [&](double z, double r) {
-    for (int j = 0; j < kAround; ++j)
-      p.emplace_back(float(r * std::cos(2 * kPi * j / kAround)),
-                     float(r * std::sin(2 * kPi * j / kAround)), float(z));
-    return int32_t(p.size()) - kAround;
-  };
-  auto band = [&](int32_t a, int32_t b) {  // quads between two rings
-    for (int j = 0; j < kAround; ++j) {
-      const int32_t k = (j + 1) % kAround;
-      t.push_back({a + j, a + k, b + k});
-      t.push_back({a + j, b + k, b + j});
-    }
-  };
-  int32_t previous = ring(0, kRadius);
-  for (int z = 1; z <= int(kLength); ++z) {
-    const int32_t next = ring(z, kRadius);
-    band(previous, next);
-    previous = next;
-  }
-  if (fold) band(ring(kFold, kRadius), ring(kFold, kRadius - kFoldHeight));
-  return mesh;
-}
-
-TriangleGrid tube(bool fold) {
-  const TubeMesh mesh = tube_mesh(fold);
-  return TriangleGrid(mesh.p, mesh.t, 3.0);
-}
-
-Centerline axis() {
-  std::vector<Vector3d> points;
-  for (int z = 0; z <= int(kLength); ++z) points.emplace_back(0, 0, z);
-  return Centerline(points, std::vector<double>(points.size(), kRadius));
-}
+using testing::axis;
+using testing::kAround;
+using testing::kFold;
+using testing::kFoldHeight;
+using testing::kLength;
+using testing::kPi;
+using testing::kRadius;
+using testing::tube;
+using testing::tube_mesh;
+using testing::TubeMesh;
 
 // The flights' verdicts on wall points at heights `z` (each at a few angles: all agree).
 std::vector<uint8_t> seen_at(const TriangleGrid& wall, const std::vector<double>& z) {
