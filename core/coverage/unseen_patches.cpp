@@ -43,15 +43,19 @@ std::vector<UnseenPatch> unseen_patches(const std::vector<Eigen::Vector3f>& posi
       if (unseen(t[e]) && unseen(t[(e + 1) % 3]))
         regions.join(size_t(t[e]), size_t(t[(e + 1) % 3]));
 
-  std::vector<UnseenPatch> by_root(positions.size());
+  std::vector<UnseenPatch> patches;
+  std::vector<int32_t> patch_of_root(positions.size(), -1);
   for (size_t i = 0; i < positions.size(); ++i) {
     if (!unseen(int32_t(i))) continue;
-    UnseenPatch& p = by_root[regions.root(i)];
-    if (p.vertices == 0) {
-      p.center_lps.setZero();
-      p.from_mm = std::numeric_limits<double>::infinity();
-      p.to_mm = -p.from_mm;
+    int32_t& k = patch_of_root[regions.root(i)];
+    if (k < 0) {
+      k = int32_t(patches.size());
+      UnseenPatch& fresh = patches.emplace_back();
+      fresh.center_lps.setZero();
+      fresh.from_mm = std::numeric_limits<double>::infinity();
+      fresh.to_mm = -fresh.from_mm;
     }
+    UnseenPatch& p = patches[size_t(k)];
     ++p.vertices;
     p.area_mm2 += area[i];
     p.arclength_mm += area[i] * arclength_mm[i];
@@ -60,8 +64,8 @@ std::vector<UnseenPatch> unseen_patches(const std::vector<Eigen::Vector3f>& posi
     p.to_mm = std::max(p.to_mm, double(arclength_mm[i]));
   }
   std::vector<UnseenPatch> out;
-  for (UnseenPatch& p : by_root) {
-    if (p.vertices == 0 || p.area_mm2 < min_area_mm2 || p.area_mm2 <= 0) continue;
+  for (UnseenPatch& p : patches) {
+    if (p.area_mm2 < min_area_mm2 || p.area_mm2 <= 0) continue;
     p.arclength_mm /= p.area_mm2;
     p.center_lps /= p.area_mm2;
     out.push_back(p);

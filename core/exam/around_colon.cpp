@@ -59,12 +59,12 @@ std::vector<int> smoothest_strong_path(const std::vector<WindowScores>& windows,
   for (size_t k = 0; k < windows.size(); ++k) {
     for (int j = 0; j < cols; ++j) {
       int best = j;
+      double best_cost = cost[j];
       for (int i = 0; i < cols; ++i)
-        if (cost[i] + penalty[(j - i + cols) % cols] <
-            cost[best] + penalty[(j - best + cols) % cols])
-          best = i;
+        if (const double c = cost[i] + penalty[(j - i + cols) % cols]; c < best_cost)
+          best = i, best_cost = c;
       from[k][j] = best;
-      next[j] = cost[best] + penalty[(j - best + cols) % cols] - windows[k].score[j];
+      next[j] = best_cost - windows[k].score[j];
     }
     std::swap(cost, next);
   }

@@ -1,6 +1,8 @@
 // Exams: the series of one CT colonography (the ready studies sharing a StudyInstanceUID), the
 // registration of each pair of them, and the point of one series that corresponds to a point of
 // another.
+#include <map>
+
 #include "core/common/errors.hpp"
 #include "core/exam/series_registration.hpp"
 #include "core/io/dicom.hpp"
@@ -136,18 +138,19 @@ std::vector<std::string> ct_series_of(const DicomWebEndpoint& endpoint,
   return out;
 }
 
-// The study already made from `source` (same PACS, study and series), unless it failed or was
-// cancelled: an exam imported twice flattens nothing twice.
-std::optional<StudyRecord> study_from(ServiceContext& c, const DicomWebSource& source) {
+// The studies already made from series of `study` (same PACS, same study), by series UID,
+// unless they failed or were cancelled: an exam imported twice flattens nothing twice. Each
+// study's source is read once per request.
+std::map<std::string, StudyRecord> studies_from(ServiceContext& c, const DicomWebStudy& study) {
+  std::map<std::string, StudyRecord> out;
   for (const StudyRecord& r : c.store.list()) {
     if (r.status == StudyStatus::kFailed || r.status == StudyStatus::kCancelled ||
         r.status == StudyStatus::kDeleted)
       continue;
     const auto s = read_dicomweb_source(c.store.input_dir(r.id));
-    if (s && s->server == source.server && s->study == source.study && s->series == source.series)
-      return r;
+    if (s && s->server == study.server && s->study == study.study) out.emplace(s->series, r);
   }
-  return std::nullopt;
+  return out;
 }
 
 // POST /api/v1/exams {"source": {"dicomweb": {"server", "study"}}}: every CT series of the study
@@ -160,14 +163,18 @@ void import_exam(ServiceContext& c, const httplib::Request& req, httplib::Respon
     throw InvalidInputError("the body is {\"source\": {\"dicomweb\": {\"server\", \"study\"}}}");
   const DicomWebStudy study = parse_dicomweb_study(body["source"]["dicomweb"], c.pacs);
   json studies = json::array();
-  for (const std::string& series : ct_series_of(c.endpoint_named(study.server), study)) {
+  const std::vector<std::string> series_uids = ct_series_of(c.endpoint_named(study.server), study);
+  const std::map<std::string, StudyRecord> imported = studies_from(c, study);
+  for (const std::string& series : series_uids) {
     const DicomWebSource source{study.server, study.study, series};
-    std::optional<StudyRecord> r = study_from(c, source);
-    if (!r)
-      r = c.queue_study(kDicomWebInputName, [&](const std::filesystem::path& dir) {
-        write_dicomweb_source(dir, source);
-      });
-    json record = c.record(*r);
+    const auto before = imported.find(series);
+    const StudyRecord r =
+        before != imported.end()
+            ? before->second
+            : c.queue_study(kDicomWebInputName, [&](const std::filesystem::path& dir) {
+                write_dicomweb_source(dir, source);
+              });
+    json record = c.record(r);
     record["series_instance_uid"] = series;
     studies.push_back(std::move(record));
   }
